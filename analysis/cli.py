@@ -1,0 +1,122 @@
+"""The ``checkin`` command line: parses arguments and hands them to one stage.
+
+Thin on purpose: every subcommand names a handler ``"module:function"`` that is imported
+only when that subcommand runs, so ``checkin --help`` stays fast and a notebook can call
+the same functions. Handlers take the parsed ``argparse.Namespace`` and return an exit code.
+A :class:`~analysis.errors.CheckinError` becomes one line on stderr and exit code 2.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Callable, Sequence
+
+from analysis import __version__
+from analysis.errors import CheckinError
+
+Adder = Callable[[argparse.ArgumentParser], None]
+
+
+def _info(p: argparse.ArgumentParser) -> None:
+    p.add_argument("logs", nargs="+", metavar="LOG", help="MCAP file(s) to describe")
+    p.add_argument("--json", action="store_true", help="one JSON object per file (a list when several)")
+    p.add_argument("--no-decode", action="store_true", help="list channels without trying to decode them")
+
+
+def _simulate(p: argparse.ArgumentParser) -> None:
+    p.add_argument("campaign", metavar="CAMPAIGN.yaml", help="campaign definition, e.g. analysis_YAMLs/campaigns/demo.yaml")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for the MCAP logs (DIR/<variant>.mcap)")
+    p.add_argument("--duration", type=float, metavar="S", help="mission length in seconds (default: the campaign's)")
+    p.add_argument("--rate", type=float, metavar="HZ", help="control and log rate (default: the campaign's)")
+    p.add_argument("--seeds", type=int, metavar="N", help="seeds per variant (default: the campaign's)")
+    p.add_argument("--variants", nargs="+", metavar="NAME", help="only these variants")
+    p.add_argument("--jobs", type=int, metavar="N", help="parallel processes (default: cores)")
+
+
+def _run(p: argparse.ArgumentParser) -> None:
+    p.add_argument("template", nargs="?", metavar="TEMPLATE", help="check-in template (default: the demo check-in)")
+    p.add_argument("--logs", metavar="DIR", help="folder of MCAP logs (overrides the template's runs.path)")
+    p.add_argument("--out", metavar="DIR", help="check-in folder (default: logs/logs_<Mon><DD>_<YY>/<experiment>/run/checkin_<AM|PM><HHMM>)")
+    p.add_argument("--jobs", type=int, metavar="N", help="local worker processes (default: cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler to fan runs out to (e.g. tcp://host:8786)")
+    p.add_argument("--cache", metavar="DIR", help="cache folder (default logs/.cache)")
+    p.add_argument("--no-cache", action="store_true", help="decode and reduce everything again")
+    p.add_argument("--date", metavar="YYYY-MM-DD", help="day folder to write under (default: today)")
+
+
+def _report(p: argparse.ArgumentParser) -> None:
+    p.add_argument("checkin_dir", metavar="CHECKIN_DIR", help="folder holding a check-in's manifest.json")
+    p.add_argument("--no-pdf", action="store_true", help="write report.tex only")
+
+
+def _adjudicate(p: argparse.ArgumentParser) -> None:
+    p.add_argument("checkin_dir", metavar="CHECKIN_DIR", help="folder holding a check-in's manifest.json")
+    p.add_argument("--claims", metavar="FILE", help="claims YAML (default: the one the template names)")
+    p.add_argument("--fail-on-reject", action="store_true", help="exit 1 when any claim is REJECTed")
+
+
+def _place(p: argparse.ArgumentParser) -> None:
+    p.add_argument("checkin_dir", metavar="CHECKIN_DIR", help="folder holding a check-in's manifest.json")
+    p.add_argument("--wiki", metavar="DIR", help="wiki folder (default: the repository's wiki/)")
+
+
+def _wiki_check(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--wiki", metavar="DIR", help="wiki folder (default: the repository's wiki/)")
+    p.add_argument("--checkin", metavar="CHECKIN_DIR", help="check against this check-in (default: the one each block names)")
+
+
+def _nightly(p: argparse.ArgumentParser) -> None:
+    p.add_argument("template", nargs="?", metavar="TEMPLATE", help="check-in template (default: the demo check-in)")
+    p.add_argument("--logs", metavar="DIR", help="folder of that day's MCAP logs (default: the template's; the demo campaign on a fresh clone)")
+    p.add_argument("--date", metavar="YYYY-MM-DD", help="the night to check in (default: today)")
+    p.add_argument("--jobs", type=int, metavar="N", help="local worker processes (default: cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler address")
+    p.add_argument("--fail-on-reject", action="store_true", help="exit 1 when a claim is REJECTed")
+    p.add_argument("--no-pdf", action="store_true", help="skip the PDF compile")
+    p.add_argument("--wiki", metavar="DIR", help="wiki folder (default: the repository's wiki/)")
+
+
+#: name -> (help, argument adder, handler "module:function")
+COMMANDS: dict[str, tuple[str, Adder, str]] = {
+    "info": ("describe MCAP logs: channels, rates, gaps, metadata, damage", _info, "analysis.ingest.info:main"),
+    "simulate": ("generate a campaign's logs with the demo mission simulator", _simulate, "analysis.demo.campaign:main"),
+    "run": ("run a check-in template over a mission's logs", _run, "analysis.checkin.orchestrator:main"),
+    "report": ("write (and compile) the LaTeX run report of a check-in", _report, "analysis.report.latex:main"),
+    "adjudicate": ("decide each claim ACCEPT/REJECT/INCONCLUSIVE into CLAIMS.md", _adjudicate, "analysis.report.claims:main"),
+    "place": ("place a check-in's figures, numbers and verdicts in the wiki", _place, "analysis.report.placer:main"),
+    "wiki-check": ("check the wiki's evidence against the latest metrics", _wiki_check, "analysis.report.wiki_check:main"),
+    "nightly": ("check-in, report, adjudication and placement in one go", _nightly, "analysis.checkin.nightly:main"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="checkin",
+        description="Turn a controller's nightly MCAP logs into a check-in: numbers, overlays, "
+        "a LaTeX report, claim verdicts and wiki evidence.",
+    )
+    parser.add_argument("--version", action="version", version=f"breve-checkin {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, (help_, add, handler) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_, description=help_[0].upper() + help_[1:] + ".")
+        add(p)
+        p.set_defaults(_handler=handler)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    module, func = args._handler.split(":")
+    try:
+        return int(getattr(importlib.import_module(module), func)(args) or 0)
+    except CheckinError as err:
+        print(f"checkin {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"checkin {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

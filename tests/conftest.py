@@ -1,0 +1,26 @@
+"""Shared fixtures: where the real rosbag2 MCAP files live, temp folders for outputs."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+REPO = Path(__file__).resolve().parent.parent
+#: Real MCAP files written by other projects (libmcap C++, the Go writer): ../shared/testdata
+SHARED_TESTDATA = Path(os.environ.get("BREVE_SHARED_TESTDATA", REPO.parent / "shared" / "testdata"))
+ROSBAG2 = SHARED_TESTDATA / "ros2-rosbag2"
+
+
+@pytest.fixture(scope="session")
+def rosbag2_dir() -> Path:
+    if not ROSBAG2.is_dir():
+        pytest.skip(f"shared test data not found at {ROSBAG2}")
+    return ROSBAG2
+
+
+@pytest.fixture(scope="session")
+def rosbag2_mcaps(rosbag2_dir: Path) -> list[Path]:
+    return sorted(rosbag2_dir.rglob("*.mcap"))
