@@ -1,0 +1,50 @@
+"""Robot model and kinematics: the breve URDF under Pinocchio, p_c, J_oplus, Gamma, witnesses.
+
+See :mod:`analysis.robot.kinematics` for the conventions (q 14 with an x y z w quaternion, v 13
+with base velocities in the base frame) and the two damped least-squares sites.
+"""
+from __future__ import annotations
+
+from analysis.robot.kinematics import (
+    BATCH_KEYS,
+    CAMERA_FRAME,
+    DEFAULT_URDF,
+    SHOULDER_FRAME,
+    TIER_EXACT,
+    TIER_HOLD,
+    TIER_TIKHONOV,
+    DampedInverse,
+    Maps,
+    RobotError,
+    RobotModel,
+    batch_witnesses,
+    damped_inverse,
+    gamma_from,
+    maps,
+    reconstruct_velocity,
+    s_min_and_cond,
+    tikhonov_pinv,
+    witnesses,
+)
+
+__all__ = [
+    "BATCH_KEYS",
+    "CAMERA_FRAME",
+    "DEFAULT_URDF",
+    "SHOULDER_FRAME",
+    "TIER_EXACT",
+    "TIER_HOLD",
+    "TIER_TIKHONOV",
+    "DampedInverse",
+    "Maps",
+    "RobotError",
+    "RobotModel",
+    "batch_witnesses",
+    "damped_inverse",
+    "gamma_from",
+    "maps",
+    "reconstruct_velocity",
+    "s_min_and_cond",
+    "tikhonov_pinv",
+    "witnesses",
+]
