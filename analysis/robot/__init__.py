@@ -5,8 +5,11 @@ with base velocities in the base frame) and the two damped least-squares sites.
 """
 from __future__ import annotations
 
+from analysis.robot.chain import ChainError, ChainSpec, chain_maps
 from analysis.robot.kinematics import (
+    BATCH_CHUNK,
     BATCH_KEYS,
+    BATCH_METHODS,
     CAMERA_FRAME,
     DEFAULT_URDF,
     SHOULDER_FRAME,
@@ -17,6 +20,8 @@ from analysis.robot.kinematics import (
     Maps,
     RobotError,
     RobotModel,
+    batch_configurations,
+    batch_svd_witnesses,
     batch_witnesses,
     damped_inverse,
     gamma_from,
@@ -28,7 +33,12 @@ from analysis.robot.kinematics import (
 )
 
 __all__ = [
+    "BATCH_CHUNK",
     "BATCH_KEYS",
+    "BATCH_METHODS",
+    "ChainError",
+    "ChainSpec",
+    "chain_maps",
     "CAMERA_FRAME",
     "DEFAULT_URDF",
     "SHOULDER_FRAME",
@@ -39,6 +49,8 @@ __all__ = [
     "Maps",
     "RobotError",
     "RobotModel",
+    "batch_configurations",
+    "batch_svd_witnesses",
     "batch_witnesses",
     "damped_inverse",
     "gamma_from",

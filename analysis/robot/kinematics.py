@@ -17,13 +17,16 @@ filter factors, and the Gamma velocity reconstruction (:func:`reconstruct_veloci
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from analysis.errors import CheckinError
+from analysis.robot.chain import ChainError, ChainSpec, chain_maps
 
 #: The committed model: analysis/robot/urdf/breve.urdf.
 DEFAULT_URDF = Path(__file__).resolve().parent / "urdf" / "breve.urdf"
@@ -88,6 +91,18 @@ class RobotModel:
         self.total_mass: float = float(pin.computeTotalMass(model))
         self.arm_lower: np.ndarray = model.lowerPositionLimit[7:].copy()
         self.arm_upper: np.ndarray = model.upperPositionLimit[7:].copy()
+
+    @cached_property
+    def chain(self) -> ChainSpec:
+        """The model's constants for the vectorized batch kinematics (read once).
+
+        Raises:
+            RobotError: the URDF is not a free flyer carrying a serial revolute chain.
+        """
+        try:
+            return ChainSpec.from_model(self.model, self.camera_frame_id, self.shoulder_frame_id)
+        except ChainError as err:
+            raise RobotError(f"{self.urdf_path}: {err}") from err
 
     def neutral(self) -> np.ndarray:
         """The neutral configuration: base at the origin, identity attitude, arm angles 0.
@@ -404,24 +419,19 @@ def batch_svd_witnesses(J_arm: np.ndarray, Gamma: np.ndarray) -> dict[str, np.nd
         ok = np.all(np.isfinite(A), axis=(1, 2))
         if ok.any():
             s = np.linalg.svd(A[ok], compute_uv=False)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = s[:, 0] / s[:, -1]
             s_min[ok] = s[:, -1]
-            with np.errstate(divide="ignore"):
-                cond[ok] = np.where(s[:, -1] > 0.0, s[:, 0] / np.where(s[:, -1] > 0, s[:, -1], 1.0), np.inf)
+            cond[ok] = np.where(s[:, -1] > 0.0, ratio, np.inf)
         out[f"s_min_{name}"], out[f"cond_{name}"] = s_min, cond
     return out
 
 
-def batch_maps_pinocchio(robot: RobotModel, Q: np.ndarray) -> dict[str, np.ndarray]:
-    """The reference per-sample Pinocchio loop over already validated configurations.
-
-    Returns:
-        ``p_c`` (N,3), ``J_arm`` (N,6,7), ``Gamma`` (N,12,13), ``ee_position`` (N,3),
-        ``shoulder_position`` (N,3); NaN rows of ``Q`` give NaN rows.
-    """
+def _batch_maps_pinocchio(robot: RobotModel, Q: np.ndarray) -> dict[str, np.ndarray]:
+    """The reference: a per-sample Pinocchio loop (one forward pass per row) into preallocated stacks."""
     model, data = robot.model, robot.data
     n = Q.shape[0]
     p_c = np.full((n, 3), np.nan)
-    J_arm = np.full((n, 6, robot.n_arm), np.nan)
     Gamma = np.full((n, 12, robot.nv), np.nan)
     ee = np.full((n, 3), np.nan)
     sh = np.full((n, 3), np.nan)
@@ -431,41 +441,69 @@ def batch_maps_pinocchio(robot: RobotModel, Q: np.ndarray) -> dict[str, np.ndarr
     for k in np.flatnonzero(np.all(np.isfinite(Q), axis=1)):
         J_com = pin.jacobianCenterOfMass(model, data, Q[k])
         pin.updateFramePlacements(model, data)
-        J_ee = pin.getFrameJacobian(model, data, cam, lwa)
         G = Gamma[k]
         G[0:3] = J_com
-        G[6:12] = J_ee
+        G[6:12] = pin.getFrameJacobian(model, data, cam, lwa)
         G[6:9] -= J_com
-        J_arm[k] = G[6:12, 6:]
         p_c[k] = data.com[0]
         ee[k] = data.oMf[cam].translation
         sh[k] = data.oMf[shoulder].translation
-    return {"p_c": p_c, "J_arm": J_arm, "Gamma": Gamma, "ee_position": ee, "shoulder_position": sh}
+    return {"p_c": p_c, "Gamma": Gamma, "ee_position": ee, "shoulder_position": sh}
 
 
-def batch_witnesses(robot: RobotModel, Q: np.ndarray) -> dict[str, np.ndarray]:
+def _batch_maps_numpy(robot: RobotModel, Q: np.ndarray) -> dict[str, np.ndarray]:
+    """The vectorized serial-chain forward kinematics (:mod:`analysis.robot.chain`)."""
+    return chain_maps(robot.chain, Q)
+
+
+#: How batch_witnesses computes the maps: "numpy" (vectorized, default) or "pinocchio" (reference).
+BATCH_METHODS: dict[str, Callable[[RobotModel, np.ndarray], dict[str, np.ndarray]]] = {
+    "numpy": _batch_maps_numpy,
+    "pinocchio": _batch_maps_pinocchio,
+}
+#: Rows per chunk: bounds the (chunk, 12, 13) stacks to a few MB so they stay in cache.
+BATCH_CHUNK = 4096
+
+
+def batch_witnesses(
+    robot: RobotModel, Q: np.ndarray, method: str = "numpy", chunk: int = BATCH_CHUNK
+) -> dict[str, np.ndarray]:
     """Witnesses and COM for N logged configurations.
 
-    Jacobians per sample go into preallocated (N,6,7) / (N,12,13) stacks, then one batched SVD
-    per stack (``np.linalg.svd(..., compute_uv=False)``; not ``eigvalsh`` of the Gram matrices,
-    which loses half the digits: at s ~ 1e-6 their relative error is ~1e-4, see
-    bench/bench_witnesses.py). Rows of ``Q`` that are non-finite or have a zero quaternion
-    give NaN in every output; quaternions are normalized first.
+    The maps of each chunk of rows go into (chunk, 12, 13) stacks (the vectorized chain by
+    default, or the per-sample Pinocchio loop with ``method="pinocchio"``; the two agree to
+    ~1e-15), then one batched SVD per stack (``np.linalg.svd(..., compute_uv=False)`` on the
+    6x7 arm block of J_oplus and on Gamma). Not ``eigvalsh`` of the Gram matrices: squaring
+    loses half the digits, a relative error ~eps * (s_max / s)^2 that is ~1e-4 at s ~ 1e-6
+    (measured in bench/bench_witnesses.py), where the reach-singularity verdicts are made.
+    Rows of ``Q`` that are non-finite or have a zero quaternion give NaN in every output;
+    quaternions are normalized first.
 
     Args:
         robot: the model.
         Q: (N, 14) configurations.
+        method: a key of :data:`BATCH_METHODS`.
+        chunk: rows per chunk (memory bound; does not change the results).
 
     Returns:
         ``{"p_c": (N,3), "s_min_J": (N,), "cond_J": (N,), "s_min_G": (N,), "cond_G": (N,),
         "reach": (N,), "ee_position": (N,3)}``; ``reach`` is the shoulder-to-camera distance.
 
     Raises:
-        RobotError: ``Q`` is not (N, 14).
+        RobotError: ``Q`` is not (N, 14), or ``method`` is unknown.
     """
+    if method not in BATCH_METHODS:
+        raise RobotError(f"batch_witnesses: unknown method {method!r}; known: {sorted(BATCH_METHODS)}")
     Qc, _ = batch_configurations(Q, robot.nq)
-    m = batch_maps_pinocchio(robot, Qc)
-    out = {"p_c": m["p_c"], "ee_position": m["ee_position"]}
-    out.update(batch_svd_witnesses(m["J_arm"], m["Gamma"]))
-    out["reach"] = np.linalg.norm(m["ee_position"] - m["shoulder_position"], axis=1)
-    return {k: out[k] for k in BATCH_KEYS}
+    n = Qc.shape[0]
+    out = {k: np.full((n, 3) if k in ("p_c", "ee_position") else (n,), np.nan) for k in BATCH_KEYS}
+    for lo in range(0, n, max(int(chunk), 1)):
+        hi = min(lo + max(int(chunk), 1), n)
+        m = BATCH_METHODS[method](robot, Qc[lo:hi])
+        w = batch_svd_witnesses(m["Gamma"][:, 6:12, 6:], m["Gamma"])
+        for key, value in w.items():
+            out[key][lo:hi] = value
+        out["p_c"][lo:hi] = m["p_c"]
+        out["ee_position"][lo:hi] = m["ee_position"]
+        out["reach"][lo:hi] = np.linalg.norm(m["ee_position"] - m["shoulder_position"], axis=1)
+    return out
