@@ -473,9 +473,10 @@ def batch_witnesses(
     The maps of each chunk of rows go into (chunk, 12, 13) stacks (the vectorized chain by
     default, or the per-sample Pinocchio loop with ``method="pinocchio"``; the two agree to
     ~1e-15), then one batched SVD per stack (``np.linalg.svd(..., compute_uv=False)`` on the
-    6x7 arm block of J_oplus and on Gamma). Not ``eigvalsh`` of the Gram matrices: squaring
-    loses half the digits, a relative error ~eps * (s_max / s)^2 that is ~1e-4 at s ~ 1e-6
-    (measured in bench/bench_witnesses.py), where the reach-singularity verdicts are made.
+    6x7 arm block of J_oplus and on Gamma). Not ``eigvalsh`` of the Gram matrices, although it
+    is ~1.6x faster: squaring the condition number costs a relative error ~eps * (s_max / s)^2,
+    measured (bench/bench_witnesses.py) at ~3e-5 for s_min_J ~ 1e-6, ~5e-3 at 1e-7 and 25% at
+    1e-8, which is where the reach-singularity verdicts are made.
     Rows of ``Q`` that are non-finite or have a zero quaternion give NaN in every output;
     quaternions are normalized first.
 

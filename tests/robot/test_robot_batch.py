@@ -19,9 +19,9 @@ def _per_sample(robot: RobotModel, Q: np.ndarray) -> dict[str, np.ndarray]:
 def test_batch_equals_per_sample(robot: RobotModel) -> None:
     rng = np.random.default_rng(21)
     Q = np.array([robot.random_configuration(rng) for _ in range(300)])
-    # near-singular rows too: the stretch and its neighbourhood (s down to ~1e-6)
-    for k, e in enumerate((0.0, 1e-6, 1e-4, 1e-2)):
-        Q[k, 7:] = [0.3, -0.5, 0.2, e, 0.1, 0.0, 0.4]
+    # near-singular rows too: the stretch and its neighbourhood (s_min = 0.079 * elbow here)
+    for k, e in enumerate((0.0, 1.26e-5, 1e-4, 1e-2)):
+        Q[k, 7:] = [0.3, -0.5, 0.2, e, 0.1, 0.6, 0.4]
     got, ref = batch_witnesses(robot, Q), _per_sample(robot, Q)
     assert set(got) == set(BATCH_KEYS)
     for key in ("p_c", "ee_position", "reach", "s_min_J", "s_min_G"):
@@ -31,7 +31,7 @@ def test_batch_equals_per_sample(robot: RobotModel) -> None:
         sane = ref[key] < 1e8
         np.testing.assert_allclose(got[key][sane], ref[key][sane], rtol=1e-9, err_msg=key)
         assert np.all(got[key][~sane] > 1e8)
-    assert got["s_min_J"][1] == pytest.approx(ref["s_min_J"][1], rel=1e-6) and ref["s_min_J"][1] < 1e-5
+    assert got["s_min_J"][1] == pytest.approx(ref["s_min_J"][1], rel=1e-6) and 5e-7 < ref["s_min_J"][1] < 2e-6
 
 
 def test_batch_bad_rows_and_shape(robot: RobotModel) -> None:

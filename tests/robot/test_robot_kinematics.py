@@ -96,8 +96,10 @@ def test_com_hand_computation_and_not_the_base(robot: RobotModel) -> None:
 
 def test_witnesses_collapse_together_as_the_elbow_straightens(robot: RobotModel) -> None:
     q = robot.neutral()
-    q[7:] = [0.3, -0.5, 0.2, 1.2, 0.1, 0.0, 0.4]  # wrist straight: the straight arm is exactly singular
-    elbows = np.linspace(0.8, 0.0, 25)  # beyond ~0.9 another singular value is the smallest
+    # a generic pose with the wrist bent, so the stretch is the reach singularity alone (with the
+    # wrist straight too, joints 3, 5 and 7 line up and a second singular value vanishes)
+    q[7:] = [0.3, -0.5, 0.2, 0.8, 0.1, 0.6, 0.4]
+    elbows = np.linspace(0.8, 0.0, 25)  # beyond ~0.9 rad another singular value is the smallest
     w = []
     for e in elbows:
         q[10] = e
@@ -106,15 +108,28 @@ def test_witnesses_collapse_together_as_the_elbow_straightens(robot: RobotModel)
     assert np.all(np.diff(s_j) < 0) and np.all(np.diff(s_g) < 0)
     assert np.all(np.diff(c_j[:-1]) > 0) and np.all(np.diff(c_g[:-1]) > 0)
     assert s_j[0] > 0.04 and s_g[0] > 0.04
-    assert s_j[-1] < 1e-12 and s_g[-1] < 1e-12
-    # in lockstep: near the stretch both are linear in the elbow angle with similar slopes
-    ratio = s_g[-6:-1] / s_j[-6:-1]
-    assert np.all((ratio > 0.3) & (ratio < 3.0))
-    # the independent check: the radial direction [d; 0] is a left null vector of the J_oplus arm
-    # block at the stretch (no joint can move the camera away from the spherical shoulder)
+    assert s_j[-1] < 1e-12 and s_g[-1] < 1e-12 and c_j[-1] > 1e10 and c_g[-1] > 1e10
+    # in lockstep: near the stretch both vanish linearly in the elbow angle, with similar slopes
+    small = []
+    for e in (1e-3, 1e-5):
+        q[10] = e
+        small.append(witnesses(maps(robot, q)))
+    (sj3, _, sg3, _), (sj5, _, sg5, _) = small
+    assert sj3 / sj5 == pytest.approx(100.0, rel=1e-3) and sg3 / sg5 == pytest.approx(100.0, rel=1e-3)
+    assert 0.3 < sg5 / sj5 < 3.0
+    # the hand-derived reason: at the stretch no joint moves the wrist centre p_w away from the
+    # spherical shoulder p_s, so with u = (p_w - p_s)/|p_w - p_s| the twist functional
+    # nu -> u . (v_e + omega x (p_w - p_e)) vanishes on every arm column of J_ee
+    q[10] = 0.0
     m = maps(robot, q)
-    d = (m.ee_position - m.shoulder_position) / np.linalg.norm(m.ee_position - m.shoulder_position)
-    np.testing.assert_allclose(d @ m.J_oplus[:3, 6:], 0.0, atol=1e-12)
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, q)
+    p_w = data.oMi[robot.model.getJointId("joint6")].translation
+    u = (p_w - m.shoulder_position) / np.linalg.norm(p_w - m.shoulder_position)
+    null = np.concatenate([u, np.cross(p_w - m.ee_position, u)])
+    np.testing.assert_allclose(null @ m.J_ee[:, 6:], 0.0, atol=1e-12)
+    assert np.linalg.norm(m.ee_position - m.shoulder_position) < 0.5  # bent wrist: camera off the line
+    assert np.linalg.norm(p_w - m.shoulder_position) == pytest.approx(0.4, abs=1e-12)  # fully stretched
 
 
 def test_bad_input_is_a_clear_error(tmp_path) -> None:

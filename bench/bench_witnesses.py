@@ -1,0 +1,113 @@
+"""Batched witnesses benchmark: samples/s per core, and the accuracy of SVD vs Gram eigenvalues.
+
+    .venv/bin/python bench/bench_witnesses.py [--n 50000] [--repeats 5]
+
+Pinned to one thread (OMP/OPENBLAS/MKL = 1, set before numpy loads) so the figures are per core.
+In one run, on N random configurations of the breve model (seeded):
+  naive       the API path per sample: maps() + witnesses() (two SVDs each), on N/10 samples
+  pin loop    the Pinocchio per-sample loop filling (N,12,13) stacks (batch_witnesses' reference)
+  numpy maps  the vectorized chain kinematics (analysis.robot.chain) over the batch
+  svd         the batched np.linalg.svd(compute_uv=False) of the (N,6,7) and (N,12,13) stacks alone
+  gram eigh   the alternative: eigvalsh of the Gram matrices (N,6,6) and (N,12,12)
+  whole       batch_witnesses(method="numpy") and batch_witnesses(method="pinocchio")
+then the relative error of sqrt(eigvalsh(A A^T)) against the SVD at s_min ~ 1e-2 .. 1e-8 (the
+elbow swept toward the reach singularity, wrist bent). Prints medians, ratios against the naive baseline measured in
+the same run, and a markdown block for BENCHMARKS.md.
+"""
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from analysis.robot import RobotModel, batch_witnesses, chain_maps, maps, witnesses  # noqa: E402
+from analysis.robot.kinematics import BATCH_METHODS, batch_configurations  # noqa: E402
+
+
+def median_time(fn: Callable[[], object], repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def speeds(robot: RobotModel, Q: np.ndarray, repeats: int) -> dict[str, float]:
+    """Samples per second of each stage (median of ``repeats``)."""
+    n = Q.shape[0]
+    Qc, _ = batch_configurations(Q, robot.nq)
+    n_naive = max(n // 10, 1)
+    stacks = chain_maps(robot.chain, Qc)
+    J, G = np.ascontiguousarray(stacks["Gamma"][:, 6:12, 6:]), stacks["Gamma"]
+    runs: dict[str, tuple[Callable[[], object], int]] = {
+        "naive maps+witnesses": (lambda: [witnesses(maps(robot, q)) for q in Q[:n_naive]], n_naive),
+        "pin loop (maps only)": (lambda: BATCH_METHODS["pinocchio"](robot, Qc), n),
+        "numpy maps": (lambda: chain_maps(robot.chain, Qc), n),
+        "svd J (6x7)": (lambda: np.linalg.svd(J, compute_uv=False), n),
+        "svd Gamma (12x13)": (lambda: np.linalg.svd(G, compute_uv=False), n),
+        "svd both": (lambda: (np.linalg.svd(J, compute_uv=False), np.linalg.svd(G, compute_uv=False)), n),
+        "gram eigh both": (
+            lambda: (np.linalg.eigvalsh(J @ J.transpose(0, 2, 1)), np.linalg.eigvalsh(G @ G.transpose(0, 2, 1))),
+            n,
+        ),
+        "whole, pinocchio": (lambda: batch_witnesses(robot, Q, method="pinocchio"), n),
+        "whole, numpy": (lambda: batch_witnesses(robot, Q, method="numpy"), n),
+    }
+    return {name: count / median_time(fn, repeats) for name, (fn, count) in runs.items()}
+
+
+def gram_accuracy(robot: RobotModel) -> list[tuple[float, float, float, float, float]]:
+    """(elbow angle, s_min_J, rel err of Gram s_min_J, s_min_G, rel err of Gram s_min_G)."""
+    rows = []
+    for e in (1e-1, 1e-3, 1.26e-5, 1e-6, 1e-7):  # s_min ~ 0.079 * elbow on this pose
+        q = robot.neutral()
+        q[7:] = [0.3, -0.5, 0.2, e, 0.1, 0.6, 0.4]
+        m = chain_maps(robot.chain, q[None, :])
+        J, G = m["Gamma"][:, 6:12, 6:], m["Gamma"]
+        out = [e]
+        for A in (J, G):
+            s = np.linalg.svd(A, compute_uv=False)[0, -1]
+            lam = np.linalg.eigvalsh(A @ A.transpose(0, 2, 1))[0, 0]
+            s_gram = np.sqrt(max(lam, 0.0))
+            out += [s, abs(s_gram - s) / s]
+        rows.append(tuple(out))
+    return rows
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=50_000, help="configurations (default 50000)")
+    ap.add_argument("--repeats", type=int, default=5, help="repeats per measure (median)")
+    args = ap.parse_args()
+    robot = RobotModel()
+    rng = np.random.default_rng(2026)
+    Q = np.array([robot.random_configuration(rng) for _ in range(args.n)])
+    sp = speeds(robot, Q, args.repeats)
+    base = sp["naive maps+witnesses"]
+    print(f"N = {args.n}, repeats = {args.repeats}, one thread, {os.cpu_count()} cores on the machine\n")
+    print("| stage | samples/s (median) | x naive |")
+    print("|---|---:|---:|")
+    for name, value in sp.items():
+        print(f"| {name} | {value:,.0f} | {value / base:.1f} |")
+    print("\n| elbow (rad) | s_min_J (SVD) | Gram rel. err | s_min_G (SVD) | Gram rel. err |")
+    print("|---:|---:|---:|---:|---:|")
+    for e, sj, ej, sg, eg in gram_accuracy(robot):
+        print(f"| {e:.0e} | {sj:.3e} | {ej:.1e} | {sg:.3e} | {eg:.1e} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
