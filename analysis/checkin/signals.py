@@ -1,0 +1,367 @@
+"""Signals: the template's topic fields aligned on one clock, then the derived signals.
+
+:func:`evaluate_signals` fetches each topic the template names once (all the fields it
+needs), aligns every field on the clock topic's log times (:func:`align`), then computes the
+derived signals (diff, norm, versine, column) in dependency order. :func:`window_mask`
+turns a :class:`~analysis.checkin.template.WindowSpec` into a boolean mask over the clock.
+
+Alignment rules (vectorized with ``np.searchsorted``):
+
+- Source samples are first put in time order with a stable sort. Several samples at the
+  same log time: the one written last wins (it is the value in effect from that time on).
+- ``previous``: the last source sample at or before the clock time.
+- ``nearest``: the closest source sample; a tie goes to the earlier one.
+- ``linear``: interpolation between the samples either side of the clock time; exact hits
+  take the sample itself; before the first / after the last sample the nearest one is used
+  (no extrapolation). Bool and integer fields fall back to ``previous``.
+- A clock time whose chosen sample (``previous``: the one before it; ``nearest`` and
+  ``linear``: the nearest one) is further than the tolerance gives NaN and is counted in
+  ``Signals.n_unaligned``.
+
+Values come out float64; bool fields stay bool, unless some clock times are unaligned, in
+which case they become float64 1.0 / 0.0 / NaN (a bool cannot hold NaN).
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from analysis.errors import CheckinError
+
+if TYPE_CHECKING:
+    from analysis.checkin.template import SignalSpec, Template, WindowSpec
+
+#: (topic, fields) -> arrays with "log_time_ns" and one key per field: ``Log.arrays``.
+Fetch = Callable[[str, list[str]], dict[str, np.ndarray]]
+TIME_KEY = "log_time_ns"
+
+
+class SignalError(CheckinError):
+    """A signal that cannot be built from a log: a missing topic or field, bad shapes, an empty window."""
+
+
+@dataclass
+class Signals:
+    """Every template signal on the common clock.
+
+    ``t_ns`` are the clock topic's log times (int64, sorted, unique); ``t_s`` the seconds since
+    the first of them. ``values[name]`` is (N,) or (N, k). ``n_unaligned[name]`` counts the
+    clock times where the signal (or, for a derived signal, any of its inputs) had no source
+    sample within tolerance.
+    """
+
+    t_ns: np.ndarray
+    t_s: np.ndarray
+    values: dict[str, np.ndarray] = field(default_factory=dict)
+    units: dict[str, str] = field(default_factory=dict)
+    n_unaligned: dict[str, int] = field(default_factory=dict)
+    source: str = ""
+
+
+# --- alignment -------------------------------------------------------------------------
+
+def _sorted_unique(t_src: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Stable time order; of samples sharing a time, keep the last written."""
+    order = np.argsort(t_src, kind="stable")
+    t = t_src[order]
+    v = values[order]
+    if t.size > 1:
+        last = np.concatenate([t[1:] != t[:-1], [True]])
+        t, v = t[last], v[last]
+    return t, v
+
+
+def _previous(t: np.ndarray, tc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    idx = np.searchsorted(t, tc, side="right") - 1
+    has = idx >= 0
+    dist = np.where(has, tc - t[np.clip(idx, 0, None)], np.iinfo(np.int64).max)
+    return np.clip(idx, 0, None), dist
+
+
+def _nearest(t: np.ndarray, tc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    right = np.searchsorted(t, tc, side="left")
+    lo = np.clip(right - 1, 0, t.size - 1)
+    hi = np.clip(right, 0, t.size - 1)
+    d_lo = np.abs(tc - t[lo])
+    d_hi = np.abs(t[hi] - tc)
+    pick_hi = d_hi < d_lo  # a tie goes to the earlier sample
+    return np.where(pick_hi, hi, lo), np.where(pick_hi, d_hi, d_lo)
+
+
+def _is_discrete(values: np.ndarray) -> bool:
+    return values.dtype == bool or np.issubdtype(values.dtype, np.integer)
+
+
+def align(t_src_ns: np.ndarray, values: np.ndarray, t_clock_ns: np.ndarray, method: str,
+          tolerance_ns: int) -> tuple[np.ndarray, int]:
+    """Resample ``values`` (sampled at ``t_src_ns``) at the clock times ``t_clock_ns``.
+
+    Args:
+        t_src_ns: source log times, int64, any order, duplicates allowed (see module docstring).
+        values: (n,) or (n, k) numbers or bools, one row per source time.
+        t_clock_ns: the clock times, int64, ascending.
+        method: ``previous``, ``nearest`` or ``linear``.
+        tolerance_ns: the largest distance to the chosen source sample, in ns.
+
+    Returns:
+        ``(aligned, n_unaligned)``: rows at the clock times (float64 with NaN where unaligned,
+        or bool when the source is bool and every row aligned) and how many were unaligned.
+
+    Raises:
+        SignalError: an unknown method, non-numeric values, or lengths that do not match.
+    """
+    out, bad = align_mask(t_src_ns, values, t_clock_ns, method, tolerance_ns)
+    return out, int(np.count_nonzero(bad))
+
+
+def align_mask(t_src_ns: np.ndarray, values: np.ndarray, t_clock_ns: np.ndarray, method: str,
+               tolerance_ns: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`align`, returning the boolean mask of unaligned clock times instead of their count."""
+    if method not in _METHODS:
+        raise SignalError(f"unknown alignment method '{method}'; valid: {', '.join(_METHODS)}")
+    t_src = np.asarray(t_src_ns)
+    values = np.asarray(values)
+    tc = np.asarray(t_clock_ns, dtype=np.int64)
+    if t_src.ndim != 1 or not np.issubdtype(t_src.dtype, np.integer):
+        raise SignalError(f"log times must be a 1-D integer array (ns), got {t_src.dtype} of shape {t_src.shape}")
+    t_src = t_src.astype(np.int64, copy=False)
+    if values.ndim not in (1, 2) or values.shape[0] != t_src.size:
+        raise SignalError(f"{t_src.size} log times but values of shape {values.shape} (one row per log time, 1-D or 2-D)")
+    if not (values.dtype == bool or np.issubdtype(values.dtype, np.number)):
+        raise SignalError(f"values of type {values.dtype} cannot be aligned (numbers or bools only)")
+    shape = (tc.size,) + values.shape[1:]
+    if t_src.size == 0:
+        return np.full(shape, np.nan), np.ones(tc.size, bool)
+    t, v = _sorted_unique(t_src, values)
+    if method == "linear" and _is_discrete(v):
+        method = "previous"
+    out, dist = _METHODS[method](t, v, tc)
+    bad = dist > tolerance_ns
+    if bad.any():
+        out = out.astype(np.float64)
+        out[bad] = np.nan
+    elif out.dtype != bool:
+        out = out.astype(np.float64, copy=False)
+    return out, bad
+
+
+def _align_previous(t: np.ndarray, v: np.ndarray, tc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    idx, dist = _previous(t, tc)
+    return v[idx], dist
+
+
+def _align_nearest(t: np.ndarray, v: np.ndarray, tc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    idx, dist = _nearest(t, tc)
+    return v[idx], dist
+
+
+def _align_linear(t: np.ndarray, v: np.ndarray, tc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    near, dist = _nearest(t, tc)
+    out = v[near].astype(np.float64)
+    right = np.searchsorted(t, tc, side="right")  # first sample after tc
+    inside = (right >= 1) & (right < t.size)
+    lo = np.clip(right - 1, 0, t.size - 1)[inside]
+    hi = lo + 1
+    # weights from int64 differences, so ns-scale times keep their precision
+    w = ((tc[inside] - t[lo]) / (t[hi] - t[lo])).astype(np.float64)
+    v = v.astype(np.float64, copy=False)
+    if v.ndim == 2:
+        w = w[:, None]
+    out[inside] = v[lo] + w * (v[hi] - v[lo])
+    return out, dist
+
+
+_METHODS: dict[str, Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]] = {
+    "previous": _align_previous,
+    "nearest": _align_nearest,
+    "linear": _align_linear,
+}
+
+
+# --- derived signals -------------------------------------------------------------------
+
+def _as_float(values: np.ndarray) -> np.ndarray:
+    return values.astype(np.float64, copy=False)
+
+
+def _diff(spec: SignalSpec, inputs: list[np.ndarray]) -> np.ndarray:
+    a, b = inputs
+    if a.shape != b.shape:
+        raise SignalError(f"signal '{spec.name}': diff of '{spec.inputs[0]}' {a.shape[1:] or 'scalar'} and "
+                          f"'{spec.inputs[1]}' {b.shape[1:] or 'scalar'}: shapes differ")
+    return _as_float(a) - _as_float(b)
+
+
+def _norm(spec: SignalSpec, inputs: list[np.ndarray]) -> np.ndarray:
+    (x,) = inputs
+    x = _as_float(x)
+    return np.abs(x) if x.ndim == 1 else np.sqrt(np.sum(x * x, axis=-1))
+
+
+def _versine(spec: SignalSpec, inputs: list[np.ndarray]) -> np.ndarray:
+    return 1.0 - np.cos(_as_float(inputs[0]))
+
+
+def _column(spec: SignalSpec, inputs: list[np.ndarray]) -> np.ndarray:
+    (x,) = inputs
+    if x.ndim != 2:
+        raise SignalError(f"signal '{spec.name}': column of '{spec.inputs[0]}', which is 1-D")
+    if spec.index is None or spec.index >= x.shape[1]:
+        raise SignalError(f"signal '{spec.name}': column {spec.index} of '{spec.inputs[0]}', which has "
+                          f"{x.shape[1]} columns (0..{x.shape[1] - 1})")
+    return x[:, spec.index]
+
+
+#: kind -> fn(spec, input arrays) -> array
+DERIVED: dict[str, Callable[[SignalSpec, list[np.ndarray]], np.ndarray]] = {
+    "diff": _diff,
+    "norm": _norm,
+    "versine": _versine,
+    "column": _column,
+}
+
+
+# --- evaluation ------------------------------------------------------------------------
+
+def _fields_per_topic(template: Template) -> dict[str, list[str]]:
+    topics: dict[str, list[str]] = {template.alignment.clock: []}
+    for spec in template.signals.values():
+        if spec.kind == "topic":
+            wanted = topics.setdefault(spec.topic, [])
+            if spec.field not in wanted:
+                wanted.append(spec.field)
+    return topics
+
+
+def _fetch(fetch: Fetch, topic: str, fields: list[str], source: str) -> dict[str, np.ndarray]:
+    try:
+        arrays = fetch(topic, list(fields))
+    except SignalError:
+        raise
+    except (KeyError, CheckinError) as err:
+        detail = f"not found: {err.args[0] if err.args else topic}" if isinstance(err, KeyError) else str(err)
+        raise SignalError(f"{source}: topic '{topic}' (fields {', '.join(fields) or 'none'}): {detail}") from err
+    if TIME_KEY not in arrays:
+        raise SignalError(f"{source}: topic '{topic}': no '{TIME_KEY}' in the fetched arrays")
+    for name in fields:
+        if name not in arrays:
+            have = ", ".join(k for k in arrays if k != TIME_KEY) or "none"
+            raise SignalError(f"{source}: topic '{topic}' has no field '{name}' (fields: {have})")
+    return arrays
+
+
+def evaluate_signals(template: Template, fetch: Fetch, *, source: str = "") -> Signals:
+    """Build every signal of ``template`` from one log.
+
+    Args:
+        template: the loaded template.
+        fetch: ``(topic, fields) -> arrays`` (``Log.arrays``); each topic is fetched once.
+        source: names the log in errors (its path).
+
+    Returns:
+        :class:`Signals` on the clock topic's log times.
+
+    Raises:
+        SignalError: a missing topic or field, an empty clock, a field that is not numeric,
+            shapes a derived signal cannot combine.
+        TemplateError: a metric names a 2-D signal (reducers take 1-D signals), reported at
+            the metric's line of the template.
+    """
+    source = source or "<log>"
+    clock = template.alignment.clock
+    fetched = {topic: _fetch(fetch, topic, fields, source) for topic, fields in _fields_per_topic(template).items()}
+    t_ns = np.unique(np.asarray(fetched[clock][TIME_KEY], dtype=np.int64))
+    if t_ns.size == 0:
+        raise SignalError(f"{source}: clock topic '{clock}' has no messages")
+    sig = Signals(t_ns=t_ns, t_s=(t_ns - t_ns[0]).astype(np.float64) * 1e-9, source=source)
+    unaligned: dict[str, np.ndarray] = {}
+    for name, spec in template.signals.items():
+        if spec.kind == "topic":
+            arrays = fetched[spec.topic]
+            method = spec.align or template.alignment.method
+            tol_s = template.alignment.tolerance_s if spec.tolerance_s is None else spec.tolerance_s
+            try:
+                values, unaligned[name] = align_mask(arrays[TIME_KEY], arrays[spec.field], t_ns, method,
+                                                     round(tol_s * 1e9))
+            except SignalError as err:
+                raise SignalError(f"{source}: signal '{name}' (topic '{spec.topic}', field '{spec.field}'): {err}") from None
+        else:
+            inputs = [sig.values[i] for i in spec.inputs]
+            try:
+                values = DERIVED[spec.kind](spec, inputs)
+            except SignalError as err:
+                raise SignalError(f"{source}: {err}") from None
+            unaligned[name] = np.logical_or.reduce([unaligned[i] for i in spec.inputs])
+        sig.values[name] = values
+        sig.units[name] = spec.unit
+        sig.n_unaligned[name] = int(np.count_nonzero(unaligned[name]))
+    check_metric_shapes(template, sig)
+    return sig
+
+
+def check_metric_shapes(template: Template, signals: Signals) -> None:
+    """Every metric's signal must be 1-D (reducers take 1-D signals).
+
+    Raises:
+        TemplateError: at the metric's ``signal`` line of the template, saying the shape.
+    """
+    from analysis.checkin.template import TemplateError
+
+    for name, metric in template.metrics.items():
+        values = signals.values[metric.signal]
+        if values.ndim != 1:
+            err = template.doc.error(("metrics", name, "signal"),
+                                     f"signal '{metric.signal}' is {values.ndim}-D {values.shape[1:]} in "
+                                     f"{signals.source}; reducers take 1-D signals: use "
+                                     f"{{column: [{metric.signal}, i]}} or {{norm: {metric.signal}}}")
+            raise TemplateError(str(err))
+
+
+def window_mask(signals: Signals, window: WindowSpec, *, source: str = "") -> np.ndarray:
+    """The clock samples inside ``window``.
+
+    ``signal`` + ``equals``: samples where the signal equals the value (NaN never does);
+    ``signal`` alone: where it is true / non-zero and finite; ``start_s`` / ``end_s``:
+    ``start_s <= t_s < end_s`` (seconds since the clock's first sample). Parts combine as an
+    intersection; a window with none of them is every sample.
+
+    Raises:
+        SignalError: the window's signal is missing or 2-D, or no sample is inside (naming
+            ``source`` and the window).
+    """
+    where = source or signals.source or "<log>"
+    mask = np.ones(signals.t_s.size, bool)
+    if window.signal is not None:
+        values = signals.values.get(window.signal)
+        if values is None:
+            raise SignalError(f"{where}: window '{window.name}': no signal '{window.signal}'")
+        if values.ndim != 1:
+            raise SignalError(f"{where}: window '{window.name}': signal '{window.signal}' is 2-D {values.shape}")
+        if window.equals is not None:
+            mask &= values == window.equals
+        elif values.dtype == bool:
+            mask &= values
+        else:
+            mask &= np.isfinite(values) & (values != 0)
+    if window.start_s is not None:
+        mask &= signals.t_s >= window.start_s
+    if window.end_s is not None:
+        mask &= signals.t_s < window.end_s
+    if not mask.any():
+        raise SignalError(f"{where}: window '{window.name}' is empty ({_describe_window(window)} selects no sample "
+                          f"of {signals.t_s.size}, t = 0..{signals.t_s[-1] if signals.t_s.size else 0:g} s)")
+    return mask
+
+
+def _describe_window(window: WindowSpec) -> str:
+    parts = []
+    if window.signal is not None:
+        parts.append(f"{window.signal} == {window.equals:g}" if window.equals is not None else f"{window.signal} true")
+    if window.start_s is not None or window.end_s is not None:
+        lo = "" if window.start_s is None else f"{window.start_s:g} <= "
+        hi = "" if window.end_s is None else f" < {window.end_s:g}"
+        parts.append(f"{lo}t_s{hi}")
+    return " and ".join(parts) or "everything"
