@@ -92,6 +92,11 @@ class RobotModel:
         self.arm_lower: np.ndarray = model.lowerPositionLimit[7:].copy()
         self.arm_upper: np.ndarray = model.upperPositionLimit[7:].copy()
 
+    def __reduce__(self) -> tuple[type[RobotModel], tuple[str]]:
+        # Pickle by URDF path (a few hundred bytes, not the ~0.5 MB model) for process pools
+        # and Dask workers; loading is sub-millisecond and re-applies the translation limits.
+        return (type(self), (str(self.urdf_path),))
+
     @cached_property
     def chain(self) -> ChainSpec:
         """The model's constants for the vectorized batch kinematics (read once).
