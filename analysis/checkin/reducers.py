@@ -239,6 +239,10 @@ def _coverage(values: np.ndarray, t_s: np.ndarray) -> float:
     return float(np.count_nonzero(_as_truth(values)) / values.size)
 
 
+def _duration(values: np.ndarray, t_s: np.ndarray) -> float:
+    return float(np.sum(durations(t_s)))
+
+
 def _integral(values: np.ndarray, t_s: np.ndarray) -> float:
     ok = np.isfinite(values)
     return float(np.sum(values[ok] * durations(t_s)[ok]))
@@ -273,6 +277,7 @@ REDUCERS: dict[str, ReducerSpec] = {spec.name: spec for spec in (
     ReducerSpec("longest_below_s", _longest_below, _FLOOR, seconds, "longest contiguous stretch (s) with value < floor"),
     ReducerSpec("longest_above_s", _longest_above, _FLOOR, seconds, "longest contiguous stretch (s) with value > floor"),
     ReducerSpec("excursions_below", _excursions_below, _FLOOR, counted, "number of separate stretches with value < floor"),
+    ReducerSpec("duration_s", _duration, {}, seconds, "total time (s) of the window's samples, whatever their values"),
     ReducerSpec("count", _count, {}, counted, "number of finite samples in the window"),
     ReducerSpec("coverage", _coverage, {}, dimensionless, "fraction of all window samples where a boolean signal holds"),
     ReducerSpec("integral", _integral, {}, times_seconds, "time integral: sum of finite sample x its duration"),

@@ -146,6 +146,8 @@ def test_coverage_time_and_final() -> None:
     assert reduce("t_at_min_s", x, t, {}, "m") == Reduced(0.1, "s", 4, 1)
     assert reduce("t_at_max_s", x, t, {}, "m").value == 0.0
     assert reduce("max_abs", x, t, {}, "m").value == 7.0
+    # duration: every sample counts, NaN or not: 4 samples of 0.1 s
+    assert reduce("duration_s", x, t, {}, "m") == Reduced(pytest.approx(0.4), "s", 4, 1)
     # integral: each finite sample times its duration (0.1 s each)
     assert reduce("integral", x, t, {}, "m").value == pytest.approx((3 - 7 + 2) * 0.1)
 

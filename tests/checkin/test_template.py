@@ -209,7 +209,7 @@ CASES = {
     "unknown_reducer": ("{reducer: min, signal: s_min_J}", "{reducer: mni, signal: s_min_J}", None,
                         "metrics.s_min_J_min.reducer: unknown reducer 'mni' (did you mean 'min'?); valid: mean, median, "
                         "rms, std, min, max, max_abs, first, final, t_at_min_s, t_at_max_s, frac_below, frac_above, "
-                        "time_below_s, time_above_s, longest_below_s, longest_above_s, excursions_below, count, "
+                        "time_below_s, time_above_s, longest_below_s, longest_above_s, excursions_below, duration_s, count, "
                         "coverage, integral, or a percentile pNN / pNN.N (e.g. p99, p99.9)"),
     "metric_unknown_signal": ("{reducer: min, signal: s_min_J}", "{reducer: min, signal: s_min_j}", None,
                               "metrics.s_min_J_min.signal: unknown signal 's_min_j' (did you mean 's_min_J'?); signals: "
@@ -289,3 +289,13 @@ def test_regime_values_are_strings(tmp_path: Path) -> None:
     text = _edit("regime_keys: [targeting]", "regime_keys: [targeting, rate]")
     text = _edit("regime: {targeting: on}", "regime: {targeting: yes, rate: 100}", text)
     assert load_template(_write(tmp_path, text)).claims[0].regime == {"targeting": "on", "rate": "100"}
+
+
+def test_the_demo_template_loads() -> None:
+    path = Path(__file__).resolve().parents[2] / "analysis_YAMLs" / "templates" / "checkin.yaml"
+    if not path.is_file():
+        pytest.skip("no demo template yet")
+    t = load_template(path)
+    assert t.runs.incumbent in {c.incumbent for c in t.claims} | {t.runs.incumbent}
+    for m in t.metrics.values():
+        assert m.signal in t.signals and m.window in t.windows
