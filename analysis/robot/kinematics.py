@@ -229,12 +229,25 @@ def maps(robot: RobotModel, q: np.ndarray) -> Maps:
     )
 
 
+def _finite_matrix(A: np.ndarray, what: str) -> np.ndarray:
+    arr = np.asarray(A, dtype=float)
+    if arr.ndim != 2 or arr.size == 0:
+        raise RobotError(f"{what}: expected a non-empty matrix, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise RobotError(f"{what}: the {arr.shape[0]}x{arr.shape[1]} matrix has non-finite entries")
+    return arr
+
+
 def s_min_and_cond(A: np.ndarray) -> tuple[float, float]:
     """Smallest singular value of ``A`` and its condition number ``s_max / s_min``.
 
-    Of the ``min(m, n)`` singular values; ``cond`` is ``inf`` when ``s_min`` is 0.
+    Of the ``min(m, n)`` singular values; ``cond`` is ``inf`` when ``s_min`` is 0. A matrix
+    with non-finite entries has no witness: ``(nan, nan)``, as in :func:`batch_witnesses`.
     """
-    s = np.linalg.svd(np.asarray(A, dtype=float), compute_uv=False)
+    A = np.asarray(A, dtype=float)
+    if not np.all(np.isfinite(A)):
+        return float("nan"), float("nan")
+    s = np.linalg.svd(A, compute_uv=False)
     s_min, s_max = float(s[-1]), float(s[0])
     return s_min, (s_max / s_min if s_min > 0.0 else float("inf"))
 
@@ -261,8 +274,11 @@ def tikhonov_pinv(J: np.ndarray, lam: float) -> np.ndarray:
     """Damped pseudo-inverse ``V diag(s / (s^2 + lam^2)) U^T`` (via the thin SVD of ``J``).
 
     With ``lam = 0`` it is the Moore-Penrose inverse, zero singular values mapping to 0.
+
+    Raises:
+        RobotError: ``J`` is not a finite matrix.
     """
-    U, s, Vt = np.linalg.svd(np.asarray(J, dtype=float), full_matrices=False)
+    U, s, Vt = np.linalg.svd(_finite_matrix(J, "tikhonov_pinv"), full_matrices=False)
     denom = s * s + lam * lam
     factors = np.divide(s, denom, out=np.zeros_like(s), where=denom > 0.0)
     return (Vt.T * factors) @ U.T
@@ -285,9 +301,13 @@ def damped_inverse(
       (the lambda it was made with); the exact inverse (lambda 0) if there is none yet.
 
     Returns:
-        ``(J_pinv, tier, lambda, s_min)``.
+        ``(J_pinv, tier, lambda, s_min)``; ``J_pinv`` is read-only, so that a held inverse
+        cannot be changed behind the holder's back.
+
+    Raises:
+        RobotError: ``J`` is not a finite matrix.
     """
-    U, s, Vt = np.linalg.svd(np.asarray(J, dtype=float), full_matrices=False)
+    U, s, Vt = np.linalg.svd(_finite_matrix(J, "damped_inverse"), full_matrices=False)
     s_min = float(s[-1])
     if s_min > soft_floor:
         tier, lam = TIER_EXACT, 0.0
@@ -299,7 +319,9 @@ def damped_inverse(
         tier, lam = TIER_HOLD, 0.0
     denom = s * s + lam * lam
     factors = np.divide(s, denom, out=np.zeros_like(s), where=denom > 0.0)
-    return (Vt.T * factors) @ U.T, tier, float(lam), s_min
+    J_pinv = (Vt.T * factors) @ U.T
+    J_pinv.setflags(write=False)
+    return J_pinv, tier, float(lam), s_min
 
 
 @dataclass
@@ -353,18 +375,20 @@ def reconstruct_velocity(
     value of ``A`` (of the undamped Gamma when unweighted). Solved through the SVD of ``A`` as
     ``V diag(s / (s^2 + lambda)) U^T b``, which equals the normal equations for lambda > 0 and
     is the minimum-norm least-squares solution at lambda = 0 (Gamma is 12x13, so
-    ``Gamma^T Gamma`` is always singular). Because ``v_c`` leads ``y``, the damping acts first on
-    the COM velocity channel.
+    ``Gamma^T Gamma`` is always singular).
 
     Returns:
         ``(v, lambda, s_min_G)``.
 
     Raises:
-        RobotError: shapes do not match, or a weight is negative or non-finite.
+        RobotError: shapes do not match, Gamma or y is not finite, or a weight is negative or
+            non-finite.
     """
-    A = np.asarray(Gamma, dtype=float)
+    A = _finite_matrix(Gamma, "reconstruct_velocity: Gamma")
     b = np.asarray(y, dtype=float)
-    if A.ndim != 2 or b.shape != (A.shape[0],):
+    if not np.all(np.isfinite(b)):
+        raise RobotError(f"reconstruct_velocity: y has non-finite entries: {b.tolist()}")
+    if b.shape != (A.shape[0],):
         raise RobotError(f"reconstruct_velocity: Gamma {A.shape} and y {b.shape} do not match")
     if weights is not None:
         w = np.asarray(weights, dtype=float)

@@ -13,6 +13,7 @@ from analysis.robot import (
     RobotModel,
     maps,
     reconstruct_velocity,
+    s_min_and_cond,
     tikhonov_pinv,
 )
 
@@ -99,6 +100,8 @@ def test_hold_returns_the_last_good_inverse() -> None:
     assert tier1 == TIER_TIKHONOV and tier2 == TIER_HOLD
     assert held2 is damped and lam2 == lam1 == pytest.approx(SOFT - 0.01)
     np.testing.assert_array_equal(held2, damped)
+    with pytest.raises(ValueError):  # read-only: the held inverse cannot be edited in place
+        held2[0, 0] = 1.0
     inv.reset()
     assert inv.last_good is None
 
@@ -157,6 +160,18 @@ def test_reconstruct_velocity_tends_to_least_squares(gamma: np.ndarray) -> None:
     v_rec, _, _ = reconstruct_velocity(gamma, gamma @ v_true, 0.0, 0.0)
     null = np.linalg.svd(gamma)[2][-1]
     np.testing.assert_allclose(v_rec, v_true - null * (null @ v_true), atol=1e-10)
+
+
+def test_non_finite_matrices_are_clear_errors_or_nan(gamma: np.ndarray) -> None:
+    bad = gamma.copy()
+    bad[2, 3] = np.nan
+    with pytest.raises(RobotError, match="non-finite"):
+        reconstruct_velocity(bad, np.zeros(12), 0.05, 0.0)
+    with pytest.raises(RobotError, match="y has non-finite"):
+        reconstruct_velocity(gamma, np.full(12, np.inf), 0.05, 0.0)
+    with pytest.raises(RobotError, match="damped_inverse: the 12x13 matrix has non-finite"):
+        DampedInverse(SOFT, HARD, DAMP)(bad)
+    assert all(np.isnan(x) for x in s_min_and_cond(bad))
 
 
 def test_reconstruct_velocity_bad_shapes(gamma: np.ndarray) -> None:
