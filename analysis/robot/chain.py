@@ -102,7 +102,9 @@ class ChainSpec:
             if kind not in _AXES:
                 raise ChainError(f"model {model.name!r}: joint {model.names[j]!r} is {kind}, not a revolute joint")
             if model.parents[j] != j - 1:
-                raise ChainError(f"model {model.name!r}: joint {model.names[j]!r} does not follow joint {j - 1}: not a serial chain")
+                raise ChainError(
+                    f"model {model.name!r}: joint {model.names[j]!r} does not follow joint {j - 1}: not a serial chain"
+                )
             R0.append(model.jointPlacements[j].rotation.copy())
             p0.append(model.jointPlacements[j].translation.copy())
             axes.append(_AXES[kind](joint))

@@ -64,7 +64,7 @@ def test_tier_is_a_function_of_s_min_and_the_floors(
 
 @settings(max_examples=40, deadline=None)
 @given(seed=seeds, floor=st.floats(0.0, 0.3), damping=st.floats(1e-6, 0.1))
-def test_reconstruction_residual_is_orthogonal_to_the_damped_normal_equations(seed: int, floor: float, damping: float) -> None:
+def test_reconstruction_solves_the_damped_normal_equations(seed: int, floor: float, damping: float) -> None:
     rng = np.random.default_rng(seed)
     Gamma = maps(ROBOT, ROBOT.random_configuration(rng)).Gamma
     y = rng.standard_normal(12)
