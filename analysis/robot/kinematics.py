@@ -257,9 +257,10 @@ def witnesses(m: Maps) -> tuple[float, float, float, float]:
 
     - ``s_min_J`` is taken on the ARM COLUMNS of the undamped ``J_oplus`` (6x7,
       ``J_oplus[:, 6:]``): that is the block the controller inverts to command joint rates
-      (the base columns are handled by the base channel, and the base-linear columns of
-      ``J_oplus`` are identically zero, which would pin the full 6x13 witness at the base
-      block's values instead of the arm's).
+      (the base attitude is a separate channel). The full 6x13 matrix would hide the arm's
+      singularity: base rotation also turns the EE, so its three columns keep the 6x13 matrix
+      at full rank when the arm stretches (s_min ~ 0.1 there for the breve arm while the arm
+      block's is 0; its base-linear columns are identically zero and add nothing).
     - ``s_min_G`` is taken on the undamped 12x13 ``Gamma``: the map the velocity
       reconstruction inverts. Taking both on the raw maps makes them independent of the
       damping, so when they collapse together the singularity is physical, not an artefact of

@@ -130,6 +130,8 @@ def test_witnesses_collapse_together_as_the_elbow_straightens(robot: RobotModel)
     np.testing.assert_allclose(null @ m.J_ee[:, 6:], 0.0, atol=1e-12)
     assert np.linalg.norm(m.ee_position - m.shoulder_position) < 0.5  # bent wrist: camera off the line
     assert np.linalg.norm(p_w - m.shoulder_position) == pytest.approx(0.4, abs=1e-12)  # fully stretched
+    # why the witness is the arm block: with the base columns, base rotation hides the stretch
+    assert np.linalg.svd(m.J_oplus, compute_uv=False)[-1] > 0.05
 
 
 def test_bad_input_is_a_clear_error(tmp_path) -> None:
