@@ -1,0 +1,466 @@
+"""Claims adjudication: ACCEPT, REJECT or INCONCLUSIVE, through four lenses.
+
+A claim (docs/architecture.md section 5) names a candidate variant, the incumbent, the
+regime it will fly in, the metrics it claims to improve (with direction) and gates. Each
+claim is looked at through four lenses, each reported with its reasons:
+
+- **regime**: only runs whose ``runs.json`` record matches the claim's regime (e.g.
+  ``targeting: on``) are used, for the candidate and the incumbent alike. A claim whose
+  candidate or incumbent has no usable run in that regime is never judged on a proxy
+  (e.g. targeting OFF for a targeting ON claim): the other lenses see no runs.
+- **performance**: per claimed metric, the improvement of the candidate's mean over the
+  incumbent's mean (sign set by the direction, so > 0 is better), absolute and relative.
+  When either side has several runs (seeds), a bootstrap confidence interval of that
+  improvement (runs resampled with replacement within each variant, percentile interval,
+  ``evidence.bootstrap`` resamples, numpy Generator seeded from the claim id and metric, so
+  the verdict is reproducible). An improvement is *absent* when the point estimate is <= 0
+  without a CI, or when the whole CI is <= 0.
+- **safety margin**: every gate must hold on every in-regime run of the candidate (the worst
+  run decides). Absolute gates compare with ``value``; relative gates with ``relative`` x the
+  incumbent's mean.
+- **evidence**: every involved run is ``ok`` (no damaged or failed log), every involved metric
+  record has ``n >= evidence.min_samples`` and a value, the logged witnesses agree with the
+  Pinocchio recomputation (``witness_check.flagged`` false), and no improvement CI straddles
+  zero.
+
+Decision rule (also written into every CLAIMS.md entry, :data:`RULE`):
+
+1. any failed gate, or a claimed improvement that is not there -> **REJECT**;
+2. otherwise a regime mismatch, missing or insufficient evidence (too few samples, damaged
+   logs, witnesses disagreeing with the physics, a metric without a value), or an improvement
+   CI straddling zero -> **INCONCLUSIVE**;
+3. otherwise -> **ACCEPT**.
+
+Each adjudication appends one timestamped entry per claim to the day folder's ``CLAIMS.md``
+and ``claims.jsonl`` (append-only, locked, atomic) and writes ``verdicts.json`` in the
+check-in folder for the report and the placer.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import operator
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from analysis.errors import CheckinError
+from analysis.fsutil import append_locked, atomic_write_text
+from analysis.provenance import REPO_ROOT, now_iso, stamp
+from analysis.report.checkin_data import Checkin, load_checkin, normalise_regime_value
+from analysis.report.render import md_environment, render
+
+RULE = (
+    "any failed gate or a claimed improvement that is not there -> REJECT; otherwise a regime "
+    "mismatch, missing or insufficient evidence (samples, damaged logs, witnesses vs physics) "
+    "or an improvement CI straddling zero -> INCONCLUSIVE; otherwise ACCEPT"
+)
+ACCEPT, REJECT, INCONCLUSIVE = "ACCEPT", "REJECT", "INCONCLUSIVE"
+PASS, FAIL, UNSURE = "pass", "fail", "inconclusive"
+
+#: gate operator -> (comparison, the worst run's value among several)
+OPS: dict[str, tuple[Callable[[float, float], bool], Callable[..., float]]] = {
+    "<=": (operator.le, max), "<": (operator.lt, max),
+    ">=": (operator.ge, min), ">": (operator.gt, min),
+}
+#: improvement direction -> sign that makes "better" positive: improvement = sign * (cand - inc)
+DIRECTIONS = {"lower": -1.0, "higher": 1.0}
+
+
+class ClaimsError(CheckinError):
+    """Claims that cannot be read or adjudicated (bad claims file, unknown operator...)."""
+
+
+# --- results --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class GateResult:
+    metric: str
+    op: str
+    threshold: float | None
+    value: float | None          # the worst in-regime run's value
+    relative: float | None       # the factor for a relative gate
+    incumbent: float | None      # the incumbent mean a relative gate scales
+    passed: bool | None          # None: could not be evaluated
+    reason: str
+
+
+@dataclass(frozen=True)
+class ImprovementResult:
+    metric: str
+    direction: str
+    candidate: float | None
+    incumbent: float | None
+    improvement: float | None    # > 0 is better, in the metric's unit
+    relative: float | None       # improvement / |incumbent|
+    ci: tuple[float, float] | None
+    status: str                  # improved | absent | uncertain | missing
+    reason: str
+
+
+@dataclass(frozen=True)
+class Lens:
+    name: str
+    status: str                  # pass | fail | inconclusive
+    reasons: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """One claim's decision with everything that led to it."""
+
+    claim_id: str
+    verdict: str
+    candidate: str
+    incumbent: str
+    regime: dict[str, str]
+    reasons: tuple[str, ...]
+    lenses: tuple[Lens, ...]
+    gates: tuple[GateResult, ...]
+    improvements: tuple[ImprovementResult, ...]
+    candidate_runs: tuple[str, ...]
+    incumbent_runs: tuple[str, ...]
+    description: str = ""
+
+    def lens(self, name: str) -> Lens:
+        return next(lens for lens in self.lenses if lens.name == name)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+# --- claim specs (from analysis.checkin.template once it lands) -----------------------
+
+def claim_specs(checkin: Checkin, claims_file: Path | None = None) -> list[Any]:
+    """The claims to adjudicate: ``claims_file`` if given, else the check-in's template's.
+
+    Uses ``analysis.checkin.template`` (``load_template``/``load_claims``) when it is
+    importable; until then a minimal private reader of the ``claims:`` list.
+
+    Raises:
+        ClaimsError: (or the template loader's error) when the claims cannot be read.
+    """
+    template_path = checkin.path / "template.yaml"
+    try:
+        from analysis.checkin.template import load_claims, load_template  # type: ignore[import-not-found]
+    except ImportError:
+        from analysis.report import _claims_fallback as fallback
+
+        return fallback.read_claims(claims_file or template_path, checkin.path)
+    template = load_template(template_path)
+    if claims_file is not None:
+        return list(load_claims(claims_file, template))
+    return list(template.claims)
+
+
+# --- adjudication ---------------------------------------------------------------------
+
+@dataclass
+class _Context:
+    checkin: Checkin
+    spec: Any
+    incumbent: str
+    regime: dict[str, str]
+    cand_runs: list[dict[str, Any]] = field(default_factory=list)   # in regime, any status
+    inc_runs: list[dict[str, Any]] = field(default_factory=list)
+    improvements: list[ImprovementResult] = field(default_factory=list)
+    gates: list[GateResult] = field(default_factory=list)
+
+    @property
+    def cand_ok(self) -> list[str]:
+        return [str(r["run"]) for r in self.cand_runs if r.get("status") == "ok"]
+
+    @property
+    def inc_ok(self) -> list[str]:
+        return [str(r["run"]) for r in self.inc_runs if r.get("status") == "ok"]
+
+
+def _run_regime_value(run: dict[str, Any], key: str) -> str | None:
+    value = run.get(key, (run.get("params") or {}).get(key))
+    return None if value is None else normalise_regime_value(value)
+
+
+def _in_regime(run: dict[str, Any], regime: dict[str, str]) -> bool:
+    return all(_run_regime_value(run, k) == v for k, v in regime.items())
+
+
+def _seed(claim_id: str, metric: str) -> int:
+    return int(hashlib.sha256(f"{claim_id}/{metric}".encode()).hexdigest()[:16], 16)
+
+
+def bootstrap_ci(cand: Sequence[float], inc: Sequence[float], sign: float, *, confidence: float,
+                 resamples: int, seed: int) -> tuple[float, float]:
+    """Percentile CI of ``sign * (mean(cand*) - mean(inc*))`` over bootstrap resamples.
+
+    Each side is resampled with replacement within itself (a side with one run stays fixed).
+    """
+    rng = np.random.default_rng(seed)
+    c = np.asarray(cand, dtype=float)
+    i = np.asarray(inc, dtype=float)
+    cm = c[rng.integers(0, c.size, size=(resamples, c.size))].mean(axis=1)
+    im = i[rng.integers(0, i.size, size=(resamples, i.size))].mean(axis=1)
+    diff = sign * (cm - im)
+    alpha = (1.0 - confidence) / 2.0
+    lo, hi = np.quantile(diff, [alpha, 1.0 - alpha])
+    return float(lo), float(hi)
+
+
+def _improvement(ctx: _Context, metric: str, direction: str) -> ImprovementResult:
+    if direction not in DIRECTIONS:
+        raise ClaimsError(f"claim '{ctx.spec.id}': improves {metric}: direction '{direction}' is not one of {', '.join(DIRECTIONS)}")
+    sign = DIRECTIONS[direction]
+    cand = ctx.checkin.values(ctx.spec.candidate, metric, ctx.cand_ok)
+    inc = ctx.checkin.values(ctx.incumbent, metric, ctx.inc_ok)
+    if not cand or not inc:
+        who = ctx.spec.candidate if not cand else ctx.incumbent
+        return ImprovementResult(metric, direction, None, None, None, None, None, "missing",
+                                 f"{metric}: no usable value for {who} in the claim's regime")
+    cm, im = math.fsum(cand) / len(cand), math.fsum(inc) / len(inc)
+    imp = sign * (cm - im)
+    rel = imp / abs(im) if im != 0 else None
+    change = f"{metric} ({direction} is better): {im:.4g} -> {cm:.4g}"
+    change += f" ({sign * rel * 100:+.1f} %)" if rel is not None else ""
+    ci = None
+    if len(cand) > 1 or len(inc) > 1:
+        ev = ctx.spec.evidence
+        ci = bootstrap_ci(cand, inc, sign, confidence=float(ev.confidence), resamples=int(ev.bootstrap),
+                          seed=_seed(ctx.spec.id, metric))
+        ci_text = f"{ev.confidence:.0%} CI of the improvement [{ci[0]:.4g}, {ci[1]:.4g}] ({len(cand)} vs {len(inc)} runs)"
+        if ci[0] > 0:
+            status, reason = "improved", f"{change}; {ci_text} is above zero"
+        elif ci[1] <= 0:
+            status, reason = "absent", f"{change}; {ci_text} is at or below zero: no improvement"
+        else:
+            status, reason = "uncertain", f"{change}; {ci_text} straddles zero"
+    elif imp > 0:
+        status, reason = "improved", f"{change}: improved by {imp:.4g} (one run each, no CI)"
+    else:
+        status, reason = "absent", f"{change}: not improved (one run each)"
+    return ImprovementResult(metric, direction, cm, im, imp, rel, ci, status, reason)
+
+
+def _gate(ctx: _Context, gate: Any) -> GateResult:
+    if gate.op not in OPS:
+        raise ClaimsError(f"claim '{ctx.spec.id}': gate {gate.metric}: operator '{gate.op}' is not one of {', '.join(OPS)}")
+    compare, worst_of = OPS[gate.op]
+    cand = ctx.checkin.values(ctx.spec.candidate, gate.metric, ctx.cand_ok)
+    inc_mean = ctx.checkin.mean(ctx.incumbent, gate.metric, ctx.inc_ok) if ctx.inc_ok else None
+    relative = getattr(gate, "relative", None)
+    if relative is not None:
+        threshold = None if inc_mean is None else float(relative) * inc_mean
+        bound = f"{relative:g} x incumbent {inc_mean:.4g} = {threshold:.4g}" if threshold is not None else f"{relative:g} x incumbent"
+    else:
+        threshold = None if gate.value is None else float(gate.value)
+        bound = f"{threshold:.4g}" if threshold is not None else "?"
+    if not cand or threshold is None:
+        missing = ctx.spec.candidate if not cand else ctx.incumbent
+        return GateResult(gate.metric, gate.op, threshold, None, relative, inc_mean, None,
+                          f"gate {gate.metric} {gate.op} {bound}: no usable value for {missing} in the claim's regime")
+    worst = worst_of(cand)
+    passed = bool(compare(worst, threshold))
+    runs = f"worst of {len(cand)} runs" if len(cand) > 1 else "1 run"
+    verb = "holds" if passed else "FAILS"
+    return GateResult(gate.metric, gate.op, threshold, worst, relative, inc_mean, passed,
+                      f"gate {gate.metric} {gate.op} {bound} {verb}: {worst:.4g} ({runs})")
+
+
+def _lens_regime(ctx: _Context) -> Lens:
+    if not ctx.regime:
+        return Lens("regime", UNSURE, ("the claim does not state the regime it will fly in",))
+    regime = ", ".join(f"{k}={v}" for k, v in ctx.regime.items())
+    reasons: list[str] = []
+    for variant, runs in ((ctx.spec.candidate, ctx.cand_runs), (ctx.incumbent, ctx.inc_runs)):
+        all_runs = ctx.checkin.runs_of(variant)
+        if not all_runs:
+            reasons.append(f"no runs of variant {variant} in this check-in")
+        elif not any(r.get("status") == "ok" for r in runs):
+            other = sorted({", ".join(f"{k}={_run_regime_value(r, k)}" for k in ctx.regime) for r in all_runs})
+            reasons.append(f"{variant} has no usable run with {regime} (its runs: {'; '.join(other)}); "
+                           f"a claim for {regime} is never judged on a proxy")
+    if reasons:
+        return Lens("regime", UNSURE, tuple(reasons))
+    return Lens("regime", PASS, (f"judged with {regime}: {len(ctx.cand_ok)} {ctx.spec.candidate} run(s), "
+                                 f"{len(ctx.inc_ok)} {ctx.incumbent} run(s)",))
+
+
+def _lens_performance(ctx: _Context) -> Lens:
+    if not ctx.improvements:
+        return Lens("performance", PASS, ("no improvement claimed",))
+    reasons = tuple(i.reason for i in ctx.improvements)
+    if any(i.status == "absent" for i in ctx.improvements):
+        return Lens("performance", FAIL, tuple(i.reason for i in ctx.improvements if i.status == "absent"))
+    if any(i.status == "missing" for i in ctx.improvements):
+        return Lens("performance", UNSURE, tuple(i.reason for i in ctx.improvements if i.status == "missing"))
+    return Lens("performance", PASS, reasons)
+
+
+def _lens_safety(ctx: _Context) -> Lens:
+    if not ctx.gates:
+        return Lens("safety", PASS, ("no gates declared",))
+    failed = [g for g in ctx.gates if g.passed is False]
+    if failed:
+        reasons = [g.reason for g in failed]
+        collapse = [str(r["run"]) for r in ctx.cand_runs
+                    if (r.get("witness_check") or {}).get("collapse_together")]
+        if collapse:
+            reasons.append(f"s_min_J and s_min_G collapse together in {', '.join(collapse)}: the singularity is physical")
+        return Lens("safety", FAIL, tuple(reasons))
+    if any(g.passed is None for g in ctx.gates):
+        return Lens("safety", UNSURE, tuple(g.reason for g in ctx.gates if g.passed is None))
+    return Lens("safety", PASS, tuple(g.reason for g in ctx.gates))
+
+
+def _lens_evidence(ctx: _Context) -> Lens:
+    ev = ctx.spec.evidence
+    min_samples = int(getattr(ev, "min_samples", 0) or 0)
+    reasons: list[str] = []
+    for run in [*ctx.cand_runs, *ctx.inc_runs]:
+        rid = run["run"]
+        if run.get("status") != "ok":
+            why = "; ".join(map(str, run.get("reasons") or [])) or "no reason given"
+            reasons.append(f"run {rid} is {run.get('status')}: {why}")
+            continue
+        wc = run.get("witness_check")
+        if not isinstance(wc, dict):
+            reasons.append(f"run {rid}: logged witnesses were not checked against the Pinocchio recomputation")
+        elif wc.get("flagged"):
+            reasons.append(f"run {rid}: logged witnesses disagree with the Pinocchio recomputation ({_wc_text(wc)})")
+    metrics = [i.metric for i in ctx.improvements] + [g.metric for g in ctx.gates]
+    for variant, runs in ((ctx.spec.candidate, ctx.cand_ok), (ctx.incumbent, ctx.inc_ok)):
+        for metric in dict.fromkeys(metrics):
+            for rec in ctx.checkin.records(variant, metric, runs):
+                n = rec.get("n")
+                if rec.get("status", "ok") != "ok" or rec.get("value") is None:
+                    reasons.append(f"{metric} of run {rec['run']} has no value ({rec.get('status')})")
+                elif n is not None and int(n) < min_samples:
+                    reasons.append(f"{metric} of run {rec['run']}: {n} samples < min_samples {min_samples}")
+    reasons += [i.reason for i in ctx.improvements if i.status == "uncertain"]
+    if reasons:
+        return Lens("evidence", UNSURE, tuple(reasons))
+    n_runs = len(ctx.cand_ok) + len(ctx.inc_ok)
+    return Lens("evidence", PASS, (f"{n_runs} ok run(s), every involved metric has >= {min_samples} samples, "
+                                   "witnesses agree with the Pinocchio recomputation",))
+
+
+def _wc_text(wc: dict[str, Any]) -> str:
+    devs = ", ".join(f"{k} {v:.3g}" for k, v in wc.items() if k.startswith("max_dev") and isinstance(v, (int, float)))
+    tol = wc.get("tolerance")
+    return f"{devs}; tolerance {tol:.3g}" if isinstance(tol, (int, float)) else devs
+
+
+#: the lenses, in report order
+LENSES: dict[str, Callable[[_Context], Lens]] = {
+    "regime": _lens_regime,
+    "performance": _lens_performance,
+    "safety": _lens_safety,
+    "evidence": _lens_evidence,
+}
+
+
+def decide(lenses: Sequence[Lens]) -> tuple[str, tuple[str, ...]]:
+    """The decision rule (:data:`RULE`) over the lenses: the verdict and its decisive reasons."""
+    failed = [r for lens in lenses if lens.status == FAIL for r in lens.reasons]
+    if failed:
+        return REJECT, tuple(failed)
+    unsure = [r for lens in lenses if lens.status == UNSURE for r in lens.reasons]
+    if unsure:
+        return INCONCLUSIVE, tuple(unsure)
+    return ACCEPT, ("every claimed improvement is there, every gate holds, in the claimed regime, on sufficient evidence",)
+
+
+def evaluate_claim(checkin: Checkin, spec: Any) -> Verdict:
+    """Adjudicate one claim on a loaded check-in; no file is written.
+
+    Raises:
+        ClaimsError: the claim uses an unknown gate operator or direction, or names no incumbent.
+    """
+    incumbent = getattr(spec, "incumbent", None) or checkin.incumbent
+    if not incumbent:
+        raise ClaimsError(f"claim '{spec.id}': no incumbent named and the manifest has none")
+    regime = {str(k): normalise_regime_value(v) for k, v in (getattr(spec, "regime", None) or {}).items()}
+    ctx = _Context(checkin, spec, str(incumbent), regime)
+    if regime:
+        ctx.cand_runs = [r for r in checkin.runs_of(spec.candidate) if _in_regime(r, regime)]
+        ctx.inc_runs = [r for r in checkin.runs_of(ctx.incumbent) if _in_regime(r, regime)]
+    ctx.improvements = [_improvement(ctx, i.metric, i.direction) for i in spec.improves]
+    ctx.gates = [_gate(ctx, g) for g in spec.gates]
+    lenses = tuple(fn(ctx) for fn in LENSES.values())
+    verdict, reasons = decide(lenses)
+    return Verdict(
+        claim_id=str(spec.id), verdict=verdict, candidate=str(spec.candidate), incumbent=ctx.incumbent,
+        regime=regime, reasons=reasons, lenses=lenses, gates=tuple(ctx.gates),
+        improvements=tuple(ctx.improvements),
+        candidate_runs=tuple(str(r["run"]) for r in ctx.cand_runs),
+        incumbent_runs=tuple(str(r["run"]) for r in ctx.inc_runs),
+        description=str(getattr(spec, "description", "") or ""),
+    )
+
+
+def evaluate(checkin: Checkin, claims_file: Path | None = None) -> list[Verdict]:
+    """Adjudicate every claim of a loaded check-in; no file is written."""
+    return [evaluate_claim(checkin, spec) for spec in claim_specs(checkin, claims_file)]
+
+
+def display_path(path: Path) -> str:
+    """``path`` relative to the repository when inside it, else absolute."""
+    p = path.resolve()
+    try:
+        return str(p.relative_to(REPO_ROOT))
+    except ValueError:
+        return str(p)
+
+
+def adjudicate(checkin_dir: Path, *, claims_file: Path | None = None) -> list[Verdict]:
+    """Adjudicate a check-in's claims and record them.
+
+    Appends one entry per claim to ``<day_dir>/CLAIMS.md`` and ``claims.jsonl`` (locked,
+    atomic, earlier entries kept byte for byte) and writes ``checkin_dir/verdicts.json``.
+
+    Args:
+        checkin_dir: the folder holding the check-in's manifest.json.
+        claims_file: claims YAML to use instead of the template's.
+
+    Returns:
+        The verdicts, in the order the claims are declared.
+
+    Raises:
+        CheckinError: (subclasses) a bad check-in folder, bad claims, an unwritable ledger.
+    """
+    checkin = load_checkin(checkin_dir, verify_figures=False)
+    verdicts = evaluate(checkin, Path(claims_file) if claims_file else None)
+    when = now_iso()
+    st = stamp()
+    meta = {
+        "time": when, "checkin_id": checkin.checkin_id, "experiment": checkin.experiment,
+        "checkin": display_path(checkin.path), "template_sha256": checkin.manifest["template"].get("sha256"),
+        "tool_version": st["tool_version"], "git_commit": st["git_commit"], "rule": RULE,
+    }
+    day = checkin.day_dir
+    if verdicts:
+        entry = render(md_environment(), "claims_entry.md.j2", meta=meta, verdicts=verdicts, rule=RULE)
+        ledger = day / "CLAIMS.md"
+        if not ledger.exists() or ledger.stat().st_size == 0:
+            entry = render(md_environment(), "claims_header.md.j2", day=day.name, rule=RULE) + entry
+        append_locked(ledger, entry)
+        lines = "".join(json.dumps({**meta, **v.to_dict()}, sort_keys=True) + "\n" for v in verdicts)
+        append_locked(day / "claims.jsonl", lines)
+    doc = {**meta, "verdicts": [v.to_dict() for v in verdicts]}
+    atomic_write_text(checkin.path / "verdicts.json", json.dumps(doc, indent=1, sort_keys=True) + "\n")
+    return verdicts
+
+
+def main(args: argparse.Namespace) -> int:
+    """``checkin adjudicate CHECKIN_DIR [--claims FILE] [--fail-on-reject]``."""
+    verdicts = adjudicate(Path(args.checkin_dir), claims_file=Path(args.claims) if args.claims else None)
+    if not verdicts:
+        print(f"{args.checkin_dir}: no claims declared")
+    for v in verdicts:
+        print(f"{v.claim_id}: {v.verdict}: {'; '.join(v.reasons)}")
+    if getattr(args, "fail_on_reject", False) and any(v.verdict == REJECT for v in verdicts):
+        return 1
+    return 0

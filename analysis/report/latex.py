@@ -1,0 +1,276 @@
+"""The LaTeX run report of a check-in: ``report.tex`` (jinja2) and ``report.pdf`` (latexmk).
+
+Layout: the check-in ``<run>/checkin_<AM|PM><HHMM>/`` gets its report in
+``<run>/reports/run_<AM|PM><HHMM>/`` (the slot taken from the manifest's ``checkin_id``, so the
+two pair up): ``report.tex``, the figure PDFs beside it, ``report.pdf``.
+
+The .tex comes from ``templates/report.tex.j2`` through the sandboxed, LaTeX-escaping
+environment of :mod:`analysis.report.render`: every string from a log or a template prints
+literally. It is written atomically. The PDF is compiled by ``latexmk -pdf`` in a temporary
+folder inside the report folder, with ``-no-shell-escape`` and ``openin_any=p`` /
+``openout_any=p`` (paranoid: TeX reads and writes only below its working folder), under a
+timeout; only a successful compile replaces ``report.pdf`` (``os.replace``), so a failed
+compile never destroys a good PDF. Without latexmk the .tex is still written and the result
+says why the PDF was skipped.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from analysis.errors import CheckinError
+from analysis.fsutil import atomic_write_bytes, atomic_write_text
+from analysis.provenance import stamp
+from analysis.report.checkin_data import Checkin, load_checkin
+from analysis.report.render import TexSafe, render, tex_environment, tex_num, tex_pct
+
+#: Seconds latexmk may run before the compile is abandoned.
+COMPILE_TIMEOUT_S = 180.0
+#: Non-incumbent variants per metrics table (the incumbent column repeats in each).
+VARIANTS_PER_TABLE = 3
+LATEXMK = ("latexmk", "-pdf", "-interaction=nonstopmode", "-halt-on-error", "-no-shell-escape",
+           "-file-line-error", "report.tex")
+
+
+#: verdict -> the macro report.tex.j2 defines for it (coloured)
+VERDICT_MACROS = {"ACCEPT": "\\ACCEPT{}", "REJECT": "\\REJECT{}", "INCONCLUSIVE": "\\INCONCLUSIVE{}"}
+
+
+class ReportError(CheckinError):
+    """The report cannot be written or its PDF does not compile."""
+
+
+@dataclass(frozen=True)
+class ReportResult:
+    tex_path: Path
+    pdf_path: Path | None
+    pdf_skipped_reason: str | None
+
+
+def report_dir(checkin: Checkin) -> Path:
+    """``<run>/reports/run_<slot>`` for the check-in ``<run>/checkin_<slot>``."""
+    return checkin.path.resolve().parent / "reports" / f"run_{checkin.slot}"
+
+
+# --- context --------------------------------------------------------------------------
+
+def _variant_rows(checkin: Checkin) -> list[dict[str, Any]]:
+    """One row per variant: runs, seeds, regime, the parameters that differ across variants."""
+    params_of = {v: {} for v in checkin.variants}
+    for run in checkin.runs:
+        params_of[str(run["variant"])].update(run.get("params") or {})
+    keys = sorted({k for p in params_of.values() for k in p})
+    differing = [k for k in keys if len({repr(p.get(k)) for p in params_of.values()}) > 1]
+    rows = []
+    for v in checkin.variants:
+        runs = checkin.runs_of(v)
+        targeting = sorted({str(r.get("targeting")) for r in runs})
+        status = sorted({str(r.get("status")) for r in runs})
+        rows.append({
+            "name": v, "incumbent": v == checkin.incumbent, "n_runs": len(runs),
+            "seeds": ", ".join(str(r.get("seed")) for r in runs),
+            "targeting": ", ".join(targeting), "status": ", ".join(status),
+            "params": [f"{k} = {params_of[v][k]}" for k in differing if k in params_of[v]],
+        })
+    return rows
+
+
+def _change(value: float | None, ref: float | None) -> TexSafe:
+    if value is None or ref is None:
+        return TexSafe("--")
+    if ref != 0:
+        return tex_pct((value - ref) / abs(ref))
+    diff = value - ref
+    return TexSafe("$\\pm0$") if diff == 0 else TexSafe(f"{'+' if diff > 0 else ''}{tex_num(diff)}")
+
+
+def _metric_tables(checkin: Checkin) -> list[dict[str, Any]]:
+    """Metrics per variant, the incumbent first, in chunks that fit the page width."""
+    inc = checkin.incumbent
+    others = [v for v in checkin.variants if v != inc]
+    chunks = [others[i:i + VARIANTS_PER_TABLE] for i in range(0, len(others), VARIANTS_PER_TABLE)] or [[]]
+    tables = []
+    for chunk in chunks:
+        columns = ([inc] if inc in checkin.variants else []) + chunk
+        rows = []
+        for metric in checkin.metric_names:
+            ref = checkin.mean(inc, metric) if inc else None
+            cells = []
+            for v in columns:
+                vals = checkin.values(v, metric)
+                mean = checkin.mean(v, metric)
+                spread = statistics.stdev(vals) if len(vals) > 1 else None
+                cells.append({"value": tex_num(mean), "sd": tex_num(spread, 2) if spread is not None else None,
+                              "change": _change(mean, ref) if v != inc else None})
+            rows.append({"metric": metric, "unit": checkin.unit(metric), "cells": cells})
+        tables.append({"columns": [{"name": v, "incumbent": v == inc, "n": len(checkin.runs_of(v))} for v in columns],
+                       "rows": rows})
+    return tables
+
+
+def _fmt_bound(gate: dict[str, Any]) -> TexSafe:
+    if gate.get("relative") is not None:
+        base = tex_num(gate.get("incumbent"))
+        return TexSafe(f"{tex_num(gate['relative'])}\\,$\\times$ incumbent ({base}) $=$ {tex_num(gate.get('threshold'))}")
+    return tex_num(gate.get("threshold"))
+
+
+def _claims(verdicts: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    out = []
+    for v in verdicts:
+        gates = [{**g, "bound": _fmt_bound(g), "value_tex": tex_num(g.get("value"))} for g in v.get("gates", [])]
+        imps = []
+        for i in v.get("improvements", []):
+            ci = i.get("ci")
+            imps.append({**i, "incumbent_tex": tex_num(i.get("incumbent")), "candidate_tex": tex_num(i.get("candidate")),
+                         "improvement_tex": tex_num(i.get("improvement")),
+                         "change_tex": _change(i.get("candidate"), i.get("incumbent")),
+                         "ci_tex": TexSafe(f"[{tex_num(ci[0])}, {tex_num(ci[1])}]") if ci else TexSafe("--")})
+        out.append({**v, "gates": gates, "improvements": imps,
+                    "verdict_tex": TexSafe(VERDICT_MACROS.get(v.get("verdict"), "\\INCONCLUSIVE"))})
+    return out
+
+
+def build_context(checkin: Checkin, verdicts: list[dict[str, Any]], recorded: bool,
+                  figure_files: list[tuple[str, str]]) -> dict[str, Any]:
+    """Everything ``report.tex.j2`` prints, as plain data."""
+    m = checkin.manifest
+    return {
+        "experiment": checkin.experiment, "checkin_id": checkin.checkin_id, "day": checkin.day_dir.name,
+        "incumbent": checkin.incumbent, "started": m.get("started"), "finished": m.get("finished"),
+        "variants": _variant_rows(checkin), "tables": _metric_tables(checkin),
+        "figures": [{"name": name, "file": TexSafe(file)} for name, file in figure_files],  # file: [A-Za-z0-9-] only
+        "claims": _claims(verdicts), "claims_recorded": recorded,
+        "runs": [{"run": r["run"], "variant": r["variant"], "status": r.get("status"),
+                  "reasons": "; ".join(map(str, r.get("reasons") or [])), "samples": r.get("samples")}
+                 for r in checkin.runs],
+        "logs": m.get("logs", []), "template": m["template"],
+        "figure_hashes": [f for f in m.get("figures", [])],
+        "checkin_tool_version": m.get("tool_version"), "checkin_git_commit": m.get("git_commit"),
+        "report": stamp(),
+    }
+
+
+# --- compile --------------------------------------------------------------------------
+
+def first_error(log_text: str) -> str:
+    """The first ``!`` line of a TeX log (with the file:line: form when -file-line-error)."""
+    for line in log_text.splitlines():
+        if line.startswith("!") or re.match(r"^[^\s:]+\.tex:\d+: ", line):
+            return line.strip()
+    return "no '!' line in the log"
+
+
+def compile_pdf(tex_path: Path, assets: list[Path], *, timeout_s: float = COMPILE_TIMEOUT_S) -> Path:
+    """Compile ``tex_path`` with latexmk in a temp folder beside it; move the PDF in.
+
+    Returns:
+        The path of the new ``report.pdf`` beside ``tex_path``.
+
+    Raises:
+        ReportError: latexmk is missing, times out, or fails (quoting the log's first ``!``
+            line); the previous PDF, if any, is left untouched.
+    """
+    exe = shutil.which("latexmk")
+    if exe is None:
+        raise ReportError(f"{tex_path}: no TeX engine (latexmk) on PATH")
+    out_pdf = tex_path.with_suffix(".pdf")
+    work = Path(tempfile.mkdtemp(prefix=".compile-", dir=tex_path.parent))
+    try:
+        shutil.copyfile(tex_path, work / "report.tex")
+        for asset in assets:
+            shutil.copyfile(asset, work / asset.name)
+        env = {**os.environ, "openin_any": "p", "openout_any": "p", "shell_escape": "f",
+               "TEXMFOUTPUT": str(work)}
+        try:
+            proc = subprocess.run([exe, *LATEXMK[1:]], cwd=work, env=env, stdin=subprocess.DEVNULL,
+                                  capture_output=True, text=True, timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            raise ReportError(f"{tex_path}: latexmk did not finish within {timeout_s:.0f} s; report.pdf not updated") from None
+        log = work / "report.log"
+        log_text = log.read_text(errors="replace") if log.exists() else proc.stdout + proc.stderr
+        pdf = work / "report.pdf"
+        if proc.returncode != 0 or not pdf.is_file():
+            kept = tex_path.with_suffix(".log")
+            with contextlib.suppress(OSError):
+                atomic_write_text(kept, log_text)
+            raise ReportError(f"{tex_path}: PDF compile failed: {first_error(log_text)} (log: {kept}); report.pdf not updated")
+        os.replace(pdf, out_pdf)
+        return out_pdf
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+# --- entry points ---------------------------------------------------------------------
+
+def _figure_file(index: int, name: str) -> str:
+    # graphicx treats dots as the extension; keep the stem to [A-Za-z0-9-]
+    return f"fig{index:02d}-{re.sub(r'[^A-Za-z0-9-]', '-', name)}.pdf"
+
+
+def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
+    """Write ``report.tex`` (and compile ``report.pdf``) for a check-in.
+
+    Uses ``verdicts.json`` when the claims were adjudicated, else adjudicates in memory
+    (nothing is appended to CLAIMS.md; the report says so).
+
+    Args:
+        checkin_dir: the folder holding the check-in's manifest.json.
+        pdf: compile the PDF (when latexmk is installed).
+
+    Returns:
+        :class:`ReportResult`: the .tex, the PDF (None when skipped) and why it was skipped.
+
+    Raises:
+        CheckinError: (subclasses) a bad check-in folder, a template error, a failed compile.
+    """
+    checkin = load_checkin(checkin_dir)
+    recorded = checkin.verdicts is not None
+    if recorded:
+        verdicts = list(checkin.verdicts or [])
+    else:
+        from analysis.report.claims import evaluate
+
+        verdicts = [v.to_dict() for v in evaluate(checkin)]
+    out_dir = report_dir(checkin)
+    figure_files: list[tuple[str, str]] = []
+    assets: list[Path] = []
+    for i, fig in enumerate(checkin.figures, start=1):
+        if fig.pdf is None:
+            continue
+        dest = out_dir / _figure_file(i, fig.name)
+        atomic_write_bytes(dest, fig.pdf.read_bytes())
+        figure_files.append((fig.name, dest.name))
+        assets.append(dest)
+    context = build_context(checkin, verdicts, recorded, figure_files)
+    tex = render(tex_environment(), "report.tex.j2", **context)
+    tex_path = atomic_write_text(out_dir / "report.tex", tex)
+    if not pdf:
+        return ReportResult(tex_path, None, "--no-pdf: PDF not requested")
+    if shutil.which("latexmk") is None:
+        return ReportResult(tex_path, None, "no TeX engine (latexmk) installed: wrote report.tex only")
+    return ReportResult(tex_path, compile_pdf(tex_path, assets), None)
+
+
+def main(args: argparse.Namespace) -> int:
+    """``checkin report CHECKIN_DIR [--no-pdf]``."""
+    result = write_report(Path(args.checkin_dir), pdf=not args.no_pdf)
+    print(f"wrote {result.tex_path}")
+    if result.pdf_path is not None:
+        print(f"wrote {result.pdf_path}")
+    else:
+        print(f"PDF skipped: {result.pdf_skipped_reason}", file=sys.stderr)
+    return 0
+
+
+__all__ = ["ReportError", "ReportResult", "write_report", "compile_pdf", "report_dir", "first_error", "main"]

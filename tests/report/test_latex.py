@@ -1,0 +1,106 @@
+"""The LaTeX report: layout, content, escaping of hostile strings, a real PDF compile."""
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from analysis import cli
+from analysis.provenance import sha256_file
+from analysis.report import latex
+from analysis.report.latex import ReportError, compile_pdf, write_report
+from analysis.report.render import tex_escape
+
+from .conftest import BASE_VARIANTS
+
+HOSTILE = r"\input{/etc/passwd} $x_1$ & 50% #1 {a} ~b ^c \\d"
+HAVE_TEX = shutil.which("latexmk") is not None and shutil.which("pdftotext") is not None
+
+
+def test_report_layout_and_content(checkin_dir: Path) -> None:
+    res = write_report(checkin_dir, pdf=False)
+    run = checkin_dir.parent
+    assert res.tex_path == (run / "reports" / "run_PM0130" / "report.tex").resolve()
+    assert res.pdf_path is None and "not requested" in res.pdf_skipped_reason
+    tex = res.tex_path.read_text()
+    assert "\\toprule" in tex and "\\usepackage{booktabs}" in tex
+    # the figure PDFs sit beside the .tex, byte-identical, and are included
+    for name in ("s_min_J_overlay", "tracking_overlay"):
+        copied = next(res.tex_path.parent.glob(f"fig*-{name.replace('_', '-')}.pdf"))
+        assert sha256_file(copied) == sha256_file(checkin_dir / "figures" / f"{name}.pdf")
+        assert f"{{{copied.name}}}" in tex
+    # the incumbent is marked; the low-onset claim shows REJECT and its failed gates
+    assert re.search(r"incumbent\}\$\^\\dagger\$", tex)
+    section = tex.split("low\\brevechar{95}onset\\brevechar{95}beats")[1][:4000]
+    assert "\\REJECT{}" in section and "FAILS" in section
+    # numbers come from metrics.json: 0.107 vs 0.178 is -39.9 %
+    assert "$-39.9$\\%" in tex
+    # provenance: template hash and every log hash
+    manifest = (checkin_dir / "manifest.json").read_text()
+    import json
+
+    m = json.loads(manifest)
+    assert m["template"]["sha256"] in tex
+    assert all(log["sha256"] in tex for log in m["logs"])
+
+
+def test_missing_tex_engine_writes_tex_and_says_so(checkin_dir: Path, monkeypatch, capsys) -> None:
+    monkeypatch.setattr(latex.shutil, "which", lambda name: None)
+    assert cli.main(["report", str(checkin_dir)]) == 0
+    captured = capsys.readouterr()
+    assert "PDF skipped" in captured.err and "latexmk" in captured.err
+    assert (checkin_dir.parent / "reports" / "run_PM0130" / "report.tex").is_file()
+    assert not (checkin_dir.parent / "reports" / "run_PM0130" / "report.pdf").exists()
+
+
+def test_bad_checkin_id_is_a_clear_error(make_checkin, capsys) -> None:
+    folder = make_checkin(checkin_id="checkin_0130")
+    assert cli.main(["report", str(folder), "--no-pdf"]) == 2
+    err = capsys.readouterr().err
+    assert "manifest.json" in err and "checkin_0130" in err
+
+
+def test_tampered_figure_is_refused(checkin_dir: Path) -> None:
+    (checkin_dir / "figures" / "tracking_overlay.pdf").write_bytes(b"%PDF-1.4 changed")
+    with pytest.raises(Exception, match="does not match the manifest"):
+        write_report(checkin_dir, pdf=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.text(max_size=40))
+def test_escape_leaves_no_live_command(text: str) -> None:
+    out = tex_escape(text)
+    # the only backslashes left are our \brevechar{N}, \ensuremath{...} macros
+    stripped = re.sub(r"\\brevechar\{\d+\}", "", out)
+    stripped = re.sub(r"\\ensuremath\{(\\mu|\^\\circ|\\times|\\pm|-)\}", "", stripped)
+    assert "\\" not in stripped
+    assert "{" not in stripped.replace("-{}", "") and "}" not in stripped.replace("-{}", "")
+    assert not set("$&%#_^~") & set(stripped)
+
+
+@pytest.mark.tex
+@pytest.mark.skipif(not HAVE_TEX, reason="latexmk/pdftotext not installed")
+def test_hostile_variant_compiles_literally_and_failed_compile_keeps_pdf(make_checkin, tmp_path: Path) -> None:
+    variants = {"incumbent": BASE_VARIANTS["incumbent"], HOSTILE: BASE_VARIANTS["low_onset"]}
+    claims = ("claims:\n  - id: hostile\n    candidate: '" + HOSTILE.replace("'", "''") + "'\n"
+              "    regime: {targeting: on}\n    improves: [{metric: pe_p99, direction: lower}]\n"
+              "    gates: [{metric: coverage, op: '>=', value: 0.99}]\n")
+    folder = make_checkin(variants=variants, claims=claims)
+    res = write_report(folder)
+    tex = res.tex_path.read_text()
+    assert "\\input{" not in tex and "/etc/passwd" in tex
+    text = subprocess.run(["pdftotext", "-raw", str(res.pdf_path), "-"], capture_output=True, text=True, check=True).stdout
+    assert HOSTILE in text
+    assert "root:" not in text  # /etc/passwd was not read
+    good = res.pdf_path.read_bytes()
+    # a broken .tex: the compile fails with the first '!' line, the good PDF stays
+    res.tex_path.write_text(tex.replace("\\end{document}", "\\undefinedbrevemacro\n\\end{document}"))
+    with pytest.raises(ReportError, match=r"Undefined control sequence"):
+        compile_pdf(res.tex_path, sorted(res.tex_path.parent.glob("fig*.pdf")))
+    assert res.pdf_path.read_bytes() == good
+    assert not list(res.tex_path.parent.glob(".compile-*"))
