@@ -65,13 +65,16 @@ class Signals:
 
 def _sorted_unique(t_src: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Stable time order; of samples sharing a time, keep the last written."""
-    order = np.argsort(t_src, kind="stable")
-    t = t_src[order]
-    v = values[order]
-    if t.size > 1:
-        last = np.concatenate([t[1:] != t[:-1], [True]])
-        t, v = t[last], v[last]
-    return t, v
+    if t_src.size > 1 and not np.all(t_src[1:] >= t_src[:-1]):
+        order = np.argsort(t_src, kind="stable")
+        t_src, values = t_src[order], values[order]
+    if t_src.size > 1:
+        last = np.empty(t_src.size, bool)
+        np.not_equal(t_src[1:], t_src[:-1], out=last[:-1])
+        last[-1] = True
+        if not last.all():
+            t_src, values = t_src[last], values[last]
+    return t_src, values
 
 
 def _previous(t: np.ndarray, tc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -138,7 +141,10 @@ def align_mask(t_src_ns: np.ndarray, values: np.ndarray, t_clock_ns: np.ndarray,
     t, v = _sorted_unique(t_src, values)
     if method == "linear" and _is_discrete(v):
         method = "previous"
-    out, dist = _METHODS[method](t, v, tc)
+    if t.size == tc.size and np.array_equal(t, tc):  # logged on the clock itself: every method is identity
+        out, dist = v, np.zeros(tc.size, np.int64)
+    else:
+        out, dist = _METHODS[method](t, v, tc)
     bad = dist > tolerance_ns
     if bad.any():
         out = out.astype(np.float64)
@@ -159,19 +165,23 @@ def _align_nearest(t: np.ndarray, v: np.ndarray, tc: np.ndarray) -> tuple[np.nda
 
 
 def _align_linear(t: np.ndarray, v: np.ndarray, tc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    near, dist = _nearest(t, tc)
-    out = v[near].astype(np.float64)
     right = np.searchsorted(t, tc, side="right")  # first sample after tc
-    inside = (right >= 1) & (right < t.size)
-    lo = np.clip(right - 1, 0, t.size - 1)[inside]
-    hi = lo + 1
-    # weights from int64 differences, so ns-scale times keep their precision
-    w = ((tc[inside] - t[lo]) / (t[hi] - t[lo])).astype(np.float64)
+    lo = np.clip(right - 1, 0, t.size - 1)
+    hi = np.clip(right, 0, t.size - 1)
+    big = np.iinfo(np.int64).max
+    d_lo = np.where(right >= 1, tc - t[lo], big)
+    d_hi = np.where(right < t.size, t[hi] - tc, big)
+    dist = np.minimum(d_lo, d_hi)
+    # outside the sampled range lo == hi (the nearest sample); inside, interpolate. Weights
+    # come from int64 differences, so ns-scale times keep their precision.
+    span = t[hi] - t[lo]
+    w = np.divide(tc - t[lo], span, out=np.zeros(tc.size), where=span > 0)
+    w = np.where(right >= 1, w, 0.0)
     v = v.astype(np.float64, copy=False)
     if v.ndim == 2:
         w = w[:, None]
-    out[inside] = v[lo] + w * (v[hi] - v[lo])
-    return out, dist
+    v_lo = v[lo]
+    return v_lo + w * (v[hi] - v_lo), dist
 
 
 _METHODS: dict[str, Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]] = {

@@ -102,6 +102,49 @@ def test_previous_matches_a_plain_loop(samples: list[tuple[int, float]], clock: 
     assert n_bad == int(np.isnan(ref).sum())
 
 
+def _loop_nearest_linear(t: list[int], v: list[float], tc: list[int], tol: int) -> tuple[list[float], list[float]]:
+    """Plain-Python references for nearest (ties: earlier) and linear (nearest outside the range)."""
+    last: dict[int, float] = {}
+    for ti, vi in zip(t, v):
+        last[ti] = vi  # last written wins
+    ts = sorted(last)
+    near, lin = [], []
+    for c in tc:
+        best = min(ts, key=lambda ti: (abs(ti - c), ti))
+        if abs(best - c) > tol:
+            near.append(float("nan"))
+            lin.append(float("nan"))
+            continue
+        near.append(last[best])
+        before = [ti for ti in ts if ti <= c]
+        after = [ti for ti in ts if ti > c]
+        if before and after:
+            a, b = before[-1], after[0]
+            lin.append(last[a] + (c - a) / (b - a) * (last[b] - last[a]))
+        else:
+            lin.append(last[best])
+    return near, lin
+
+
+@given(st.lists(st.tuples(st.integers(0, 50), st.floats(-1, 1)), min_size=1, max_size=30),
+       st.lists(st.integers(-10, 60), min_size=1, max_size=30), st.integers(0, 20))
+@settings(max_examples=80, deadline=None)
+def test_nearest_and_linear_match_a_plain_loop(samples: list[tuple[int, float]], clock: list[int], tol: int) -> None:
+    t = np.array([s[0] for s in samples])
+    v = np.array([s[1] for s in samples])
+    tc = sorted(set(clock))
+    near, lin = _loop_nearest_linear(t.tolist(), v.tolist(), tc, tol)
+    np.testing.assert_array_equal(align(t, v, np.array(tc), "nearest", tol)[0], near)
+    np.testing.assert_allclose(align(t, v, np.array(tc), "linear", tol)[0], lin, rtol=1e-12, atol=1e-15)
+
+
+def test_source_nan_is_not_unaligned() -> None:
+    v = np.array([0.0, np.nan, 2.0, 3.0])
+    for clock in (T_SRC, T_SRC + MS):  # on the clock itself (fast path) and shifted
+        out, n_bad = align(T_SRC, v, clock, "previous", 2 * MS)
+        assert n_bad == 0 and np.isnan(out[1]) and out[2] == 2.0
+
+
 # --- evaluate_signals and windows --------------------------------------------------------
 
 TEMPLATE = """\
