@@ -1,0 +1,194 @@
+"""On-disk Parquet cache of decoded columns, keyed by what the log contains.
+
+Key of one entry: sha256 of (the log's full sha256, :data:`DECODER_VERSION`, topic, the
+fields asked for). Hashing a GB log on every open is too slow, so the full sha256 is found
+through a *fast key*: sha256 of (size, mtime in ns, the first 64 KiB and the last 64 KiB of
+the file; the last 64 KiB hold the summary and footer of any indexed MCAP, whose chunk
+offsets, counts and times change with the content). The fast key maps to the full sha256
+stored in ``<cache>/hashes/``; on a miss the full sha256 is computed once and stored.
+
+What this trusts: a file with the same size, mtime and head/tail bytes as when it was hashed
+has the same content. Rewriting the middle of a file in place and restoring its mtime would
+fool it; nothing else does.
+
+Entries are written atomically (:func:`analysis.fsutil.atomic_write_bytes`); an entry that
+does not read back (half-written by something else, corrupted, another key in its metadata)
+is ignored, counted in ``stats["corrupt"]`` and rebuilt by the caller.
+"""
+from __future__ import annotations
+
+import hashlib
+import io
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import orjson
+
+from analysis.fsutil import atomic_write_bytes, atomic_write_text
+from analysis.ingest.errors import IngestError
+from analysis.provenance import sha256_file
+
+#: bump when decoded values could change for the same bytes
+DECODER_VERSION = "ingest-1"
+_EDGE = 64 * 1024
+_META = b"breve_ingest"
+
+
+class CacheError(IngestError):
+    """Raised internally when columns cannot be represented in Parquet (the entry is skipped)."""
+
+
+def fast_key(path: str | os.PathLike) -> str:
+    """The cheap stand-in for the file's content (see the module docstring)."""
+    st = os.stat(path)
+    h = hashlib.sha256(f"{st.st_size}:{st.st_mtime_ns}".encode())
+    with open(path, "rb") as fh:
+        h.update(fh.read(_EDGE))
+        if st.st_size > _EDGE:
+            fh.seek(max(_EDGE, st.st_size - _EDGE))
+            h.update(fh.read(_EDGE))
+    return h.hexdigest()
+
+
+class ColumnCache:
+    """Parquet entries under ``root``; ``stats`` counts hits, misses, writes, corrupt, skipped."""
+
+    def __init__(self, root: str | os.PathLike) -> None:
+        self.root = Path(root)
+        self.stats = {"hits": 0, "misses": 0, "writes": 0, "corrupt": 0, "skipped": 0}
+
+    def content_sha256(self, path: str | os.PathLike) -> str:
+        """The full sha256 of ``path``, through the stored fast-key map when it is there."""
+        fk = fast_key(path)
+        ref = self.root / "hashes" / f"{fk}.sha256"
+        try:
+            text = ref.read_text().strip()
+            if len(text) == 64 and all(c in "0123456789abcdef" for c in text):
+                return text
+        except OSError:
+            pass
+        full = sha256_file(path)
+        try:
+            atomic_write_text(ref, full + "\n")
+        except IngestError:
+            pass
+        except Exception:  # an unwritable cache folder must never stop a read
+            pass
+        return full
+
+    @staticmethod
+    def entry_key(sha: str, topic: str, fields: list[str] | None) -> str:
+        blob = orjson.dumps([sha, DECODER_VERSION, topic, fields])
+        return hashlib.sha256(blob).hexdigest()
+
+    def _path(self, key: str) -> Path:
+        return self.root / "columns" / key[:2] / f"{key}.parquet"
+
+    def get(self, key: str) -> tuple[dict[str, np.ndarray], list[dict[str, Any]]] | None:
+        """(columns, damage records) of a stored entry, or None (miss or unreadable entry)."""
+        p = self._path(key)
+        if not p.exists():
+            self.stats["misses"] += 1
+            return None
+        try:
+            import pyarrow.parquet as pq
+
+            table = pq.read_table(p)
+            meta = orjson.loads(table.schema.metadata[_META])
+            if meta["key"] != key:
+                raise ValueError("entry holds another key")
+            cols = {c["name"]: _from_arrow(table.column(i).combine_chunks(), c) for i, c in enumerate(meta["columns"])}
+            if any(len(v) != meta["rows"] for v in cols.values()):
+                raise ValueError("row count mismatch")
+        except Exception:  # any unreadable entry is treated as absent and rebuilt
+            self.stats["corrupt"] += 1
+            self.stats["misses"] += 1
+            return None
+        self.stats["hits"] += 1
+        return cols, meta.get("damage", [])
+
+    def put(self, key: str, cols: dict[str, np.ndarray], damage: list[dict[str, Any]]) -> bool:
+        """Store an entry atomically; False when the columns cannot be represented."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        try:
+            arrays, metas = [], []
+            for name, arr in cols.items():
+                a, m = _to_arrow(arr)
+                m["name"] = name
+                arrays.append(a)
+                metas.append(m)
+        except (CacheError, pa.ArrowException, TypeError, ValueError):
+            self.stats["skipped"] += 1
+            return False
+        rows = len(next(iter(cols.values()))) if cols else 0
+        meta = {"key": key, "version": DECODER_VERSION, "rows": rows, "columns": metas, "damage": damage}
+        table = pa.table(arrays, names=[f"c{i}" for i in range(len(arrays))]).replace_schema_metadata({_META: orjson.dumps(meta)})
+        bio = io.BytesIO()
+        pq.write_table(table, bio)
+        try:
+            atomic_write_bytes(self._path(key), bio.getvalue())
+        except IngestError:
+            return False
+        except Exception:
+            return False
+        self.stats["writes"] += 1
+        return True
+
+
+def _to_arrow(arr: np.ndarray) -> tuple[Any, dict[str, Any]]:
+    import pyarrow as pa
+
+    if arr.dtype != object:
+        flat = np.ascontiguousarray(arr).reshape(len(arr), -1) if arr.ndim > 1 else arr
+        if arr.ndim == 1:
+            return pa.array(arr), {"kind": "plain", "dtype": arr.dtype.str}
+        width = flat.shape[1]
+        return (pa.FixedSizeListArray.from_arrays(pa.array(flat.reshape(-1)), width),
+                {"kind": "fixed", "dtype": arr.dtype.str, "shape": list(arr.shape[1:])})
+    items = arr.reshape(-1).tolist()
+    if all(isinstance(x, str) for x in items):
+        values = pa.array(items, pa.string())
+        if arr.ndim == 1:
+            return values, {"kind": "str"}
+        width = int(np.prod(arr.shape[1:]))
+        return pa.FixedSizeListArray.from_arrays(values, width), {"kind": "strfixed", "shape": list(arr.shape[1:])}
+    if arr.ndim == 1 and all(isinstance(x, np.ndarray) and x.ndim == 1 and x.dtype != object for x in items):
+        dts = {x.dtype.str for x in items}
+        if len(dts) <= 1:
+            dt = dts.pop() if dts else "<f8"
+            offsets = np.zeros(len(items) + 1, np.int64)
+            offsets[1:] = np.cumsum([len(x) for x in items])
+            values = np.concatenate(items) if items else np.zeros(0, dt)
+            return (pa.LargeListArray.from_arrays(pa.array(offsets), pa.array(values.astype(dt))),
+                    {"kind": "ragged", "dtype": dt})
+    raise CacheError("column of nested objects")
+
+
+def _from_arrow(col: Any, meta: dict[str, Any]) -> np.ndarray:
+    kind = meta["kind"]
+    if kind == "plain":
+        return col.to_numpy(zero_copy_only=False).astype(np.dtype(meta["dtype"]), copy=False)
+    if kind == "fixed":
+        vals = col.flatten().to_numpy(zero_copy_only=False).astype(np.dtype(meta["dtype"]), copy=False)
+        return vals.reshape((len(col), *meta["shape"]))
+    if kind == "str":
+        out = np.empty(len(col), dtype=object)
+        out[:] = col.to_pylist()
+        return out
+    if kind == "strfixed":
+        vals = col.flatten().to_pylist()
+        out = np.empty(len(vals), dtype=object)
+        out[:] = vals
+        return out.reshape((len(col), *meta["shape"]))
+    if kind == "ragged":
+        offs = col.offsets.to_numpy()
+        vals = col.values.to_numpy(zero_copy_only=False).astype(np.dtype(meta["dtype"]), copy=False)
+        out = np.empty(len(col), dtype=object)
+        for i in range(len(col)):
+            out[i] = vals[offs[i]:offs[i + 1]].copy()
+        return out
+    raise ValueError(f"unknown column kind {kind}")

@@ -1,0 +1,351 @@
+"""The :class:`Log`: one MCAP file as channels, metadata, attachments, damage and columns.
+
+``open_log(path)`` scans the file's structure (:mod:`analysis.ingest.scanner`), so opening
+is cheap: nothing is decompressed when the summary is intact. ``arrays(topic)`` then reads
+only the chunks holding that topic, one at a time, and decodes its messages with the
+channel's decoder (:mod:`analysis.ingest.decoders`), through the Parquet cache
+(:mod:`analysis.ingest.cache`) unless ``cache_dir=False``.
+
+Damage found at open (truncation, a bad summary, unparsable records) is in ``log.damage`` and
+announced by one :class:`~analysis.ingest.errors.DamageWarning`. A chunk whose content is bad
+(CRC, decompression, inner records) is found when it is first read; it is then added to
+``log.damage`` and announced by one more warning for that read. :meth:`Log.check` reads
+every chunk, so after it ``log.damage`` is complete.
+"""
+from __future__ import annotations
+
+import difflib
+import functools
+import os
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from analysis.ingest import scanner as sc
+from analysis.ingest.cache import ColumnCache
+from analysis.ingest.decoders import Batch, ChannelDecoder, decoder_for
+from analysis.ingest.errors import DamageWarning, IngestError
+from analysis.ingest.scanner import Damage
+from analysis.provenance import REPO_ROOT, sha256_file
+
+
+class LogError(IngestError):
+    """A topic or field that the log does not have, or a channel that cannot be decoded."""
+
+
+@dataclass(frozen=True)
+class ChannelInfo:
+    """One channel as the log holds it (``count``: messages in readable chunks)."""
+
+    id: int
+    topic: str
+    schema_name: str
+    schema_encoding: str
+    message_encoding: str
+    count: int
+    rate_hz: float | None
+    first_ns: int | None
+    last_ns: int | None
+
+
+@dataclass(frozen=True)
+class Attachment:
+    name: str
+    media_type: str
+    log_time_ns: int
+    data: bytes
+
+
+def _rate(times: np.ndarray) -> float | None:
+    if len(times) < 2 or times[-1] <= times[0]:
+        return None
+    return float((len(times) - 1) / ((int(times.max()) - int(times.min())) * 1e-9))
+
+
+class Log:
+    """An opened MCAP log. See :func:`open_log`."""
+
+    def __init__(self, path: str | os.PathLike, cache_dir: str | os.PathLike | bool | None = None) -> None:
+        self.path = Path(path)
+        self._scan = sc.scan(self.path)
+        if cache_dir is None:
+            cache_dir = REPO_ROOT / "logs" / ".cache"
+        self._cache = ColumnCache(cache_dir) if cache_dir not in (False,) else None
+        self._decoders: dict[int, ChannelDecoder | LogError] = {}
+        self._times: dict[int, np.ndarray] = {}
+        self.damage: list[Damage] = list(self._scan.damage)
+        self._bad_chunks: set[int] = set()
+        self._build_channels()
+        self._check_counts()
+        if self.damage:
+            self._warn(self.damage)
+
+    # ------------------------------------------------------------------ structure
+    def _build_channels(self) -> None:
+        per: dict[int, list[np.ndarray]] = {}
+        for ref in self._scan.chunks:
+            for ch, (_, t) in (ref.index or {}).items():
+                per.setdefault(ch, []).append(t)
+        infos = []
+        for cid, ch in sorted(self._scan.channels.items()):
+            t = np.sort(np.concatenate(per[cid])) if cid in per else np.zeros(0, np.int64)
+            self._times[cid] = t
+            schema = self._scan.schemas.get(ch.schema_id)
+            infos.append(ChannelInfo(
+                cid, ch.topic, schema.name if schema else "", schema.encoding if schema else "",
+                ch.message_encoding, int(len(t)), _rate(t),
+                int(t[0]) if len(t) else None, int(t[-1]) if len(t) else None,
+            ))
+        self.channels: list[ChannelInfo] = infos
+
+    def _check_counts(self) -> None:
+        stated = self._scan.stated_counts
+        if not stated:
+            return
+        for info in self.channels:
+            want = stated.get(info.id, 0)
+            if want != info.count:
+                self.damage.append(Damage(
+                    "count", 0, f"{info.topic}: the statistics state {want} messages, {info.count} are indexed",
+                    (info.topic,), count=max(want - info.count, 0),
+                ))
+
+    def _warn(self, items: list[Damage]) -> None:
+        lost = sum(d.count or 0 for d in items)
+        first = items[0].detail
+        more = f" (+{len(items) - 1} more problems)" if len(items) > 1 else ""
+        counted = f"; {lost} messages known lost" if lost else ""
+        warnings.warn(f"{self.path}: damaged log: {first}{more}{counted}; see Log.damage", DamageWarning, stacklevel=3)
+
+    @property
+    def metadata(self) -> dict[str, dict[str, str]]:
+        return {k: dict(v) for k, v in self._scan.metadata.items()}
+
+    @property
+    def attachments(self) -> list[Attachment]:
+        return [Attachment(a.name, a.media_type, a.log_time, a.data) for a in self._scan.attachments]
+
+    @property
+    def topics(self) -> list[str]:
+        return [c.topic for c in self.channels]
+
+    @property
+    def cache_stats(self) -> dict[str, int]:
+        """Cache hits, misses, writes, corrupt entries rebuilt, columns not cacheable."""
+        return dict(self._cache.stats) if self._cache else {"hits": 0, "misses": 0, "writes": 0, "corrupt": 0, "skipped": 0}
+
+    @functools.cached_property
+    def sha256(self) -> str:
+        """Full sha256 of the file (computed once; through the cache's fast-key map if cached)."""
+        return self._cache.content_sha256(self.path) if self._cache else sha256_file(self.path)
+
+    def __repr__(self) -> str:
+        return f"Log({str(self.path)!r}, {len(self.channels)} channels, {len(self.damage)} damage)"
+
+    def __enter__(self) -> Log:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    # ------------------------------------------------------------------ lookup
+    def channel(self, topic: str) -> ChannelInfo:
+        """The channel of ``topic``; raises :class:`LogError` naming the nearest topics."""
+        for c in self.channels:
+            if c.topic == topic:
+                return c
+        near = difflib.get_close_matches(topic, self.topics, n=3, cutoff=0.4)
+        hint = f"; nearest: {', '.join(near)}" if near else f"; topics: {', '.join(self.topics) or 'none'}"
+        raise LogError(f"{self.path}: no topic {topic!r}{hint}")
+
+    def log_times(self, topic: str) -> np.ndarray:
+        """Sorted log times (ns) of every indexed message of ``topic`` (no decoding)."""
+        return self._times[self.channel(topic).id]
+
+    def decoder(self, topic: str) -> ChannelDecoder:
+        """The channel's decoder; raises :class:`LogError` when it has none."""
+        info = self.channel(topic)
+        dec = self._decoders.get(info.id)
+        if dec is None:
+            where = f"{self.path}: channel {topic}"
+            schema = self._scan.schemas.get(self._scan.channels[info.id].schema_id)
+            try:
+                dec = decoder_for(info.message_encoding, schema, where)
+            except IngestError as err:
+                dec = LogError(str(err))
+            self._decoders[info.id] = dec
+        if isinstance(dec, LogError):
+            raise dec
+        return dec
+
+    def fields(self, topic: str) -> list[str]:
+        """Leaf field names of ``topic`` (from its schema; from its data for schemaless JSON)."""
+        dec = self.decoder(topic)
+        if dec.leaf_keys is None:
+            return [k for k in self._decode(topic, None) if k != "log_time_ns"]
+        return list(dec.leaf_keys)
+
+    def _select(self, topic: str, known: list[str], fields: list[str] | str | None) -> list[str] | None:
+        if fields is None:
+            return None
+        if isinstance(fields, str):
+            fields = [fields]
+        out: list[str] = []
+        for f in fields:
+            hits = [k for k in known if k == f or k.startswith(f + ".")]
+            if not hits:
+                prefixes = {k.rsplit(".", i)[0] for k in known for i in range(1, k.count(".") + 1)}
+                near = difflib.get_close_matches(f, sorted(set(known) | prefixes), n=3, cutoff=0.5)
+                hint = f"; nearest: {', '.join(near)}" if near else f"; fields: {', '.join(known[:12])}"
+                raise LogError(f"{self.path}: topic {topic}: no field {f!r}{hint}")
+            out.extend(h for h in hits if h not in out)
+        return out
+
+    # ------------------------------------------------------------------ decoding
+    def _batches(self, cid: int, sink: list[Damage]) -> Iterator[Batch]:
+        """(chunk buffer, payload starts, lengths) of channel ``cid``, chunk by chunk, in file order."""
+        fh = sc.open_file(str(self.path))
+        try:
+            for ref in self._scan.chunks:
+                if ref.index is None or cid not in ref.index or ref.offset in self._bad_chunks:
+                    continue
+                try:
+                    buf = sc.read_chunk(fh, ref)
+                    starts, lens, times = sc.locate_messages(buf, ref.index[cid][0], cid)
+                except (sc.ChunkError, sc._Bad) as err:
+                    self._bad_chunks.add(ref.offset)
+                    sink.append(self._chunk_damage(ref, err))
+                    continue
+                self._batch_times.append(times)
+                yield buf, starts, lens
+                del buf
+        finally:
+            fh.close()
+
+    def _chunk_damage(self, ref: sc.ChunkRef, err: Exception) -> Damage:
+        idx = ref.index or {}
+        topics = tuple(sorted(self._scan.channels[c].topic for c in idx if c in self._scan.channels))
+        count = sum(len(o) for o, _ in idx.values())
+        why = str(err).split(": ", 1)[-1] if isinstance(err, sc.ChunkError) else f"chunk at byte {ref.offset}: records do not parse ({err})"
+        return Damage("chunk", ref.offset, f"{why}; its {count} messages are skipped", topics, ref.start_ns, ref.end_ns, count)
+
+    def _decode(self, topic: str, keys: list[str] | None) -> dict[str, np.ndarray]:
+        info = self.channel(topic)
+        dec = self.decoder(topic)
+        total = sum(len(ref.index[info.id][0]) for ref in self._scan.chunks
+                    if ref.index and info.id in ref.index and ref.offset not in self._bad_chunks)
+        self._batch_times: list[np.ndarray] = []
+        found: list[Damage] = []
+        try:
+            cols = dec.decode(self._batches(info.id, found), total, keys)
+        except IngestError as err:
+            msg = str(err)
+            raise LogError(msg if msg.startswith(str(self.path)) else f"{self.path}: channel {topic}: {msg}") from err
+        finally:
+            if found:
+                self._record(found)
+        t = np.concatenate(self._batch_times) if self._batch_times else np.zeros(0, np.int64)
+        out = {"log_time_ns": t.astype(np.int64, copy=False)}
+        out.update(cols)
+        if len(t) > 1 and (np.diff(t) < 0).any():
+            order = np.argsort(t, kind="stable")
+            out = {k: v[order] for k, v in out.items()}
+        return out
+
+    def _record(self, found: list[Damage]) -> None:
+        new = [d for d in found if all((d.kind, d.offset) != (o.kind, o.offset) for o in self.damage)]
+        if new:
+            self.damage.extend(new)
+            self._warn(new)
+
+    def arrays(self, topic: str, fields: list[str] | str | None = None) -> dict[str, np.ndarray]:
+        """Columns of ``topic`` as numpy arrays (see docs/architecture.md section 1).
+
+        Args:
+            topic: the channel's topic.
+            fields: leaf names or whole sub-messages (dotted prefixes) to keep; None for all.
+
+        Returns:
+            ``log_time_ns`` (int64) and one array per leaf field, rows sorted by log time.
+
+        Raises:
+            LogError: unknown topic or field (naming the nearest), or the channel does not decode.
+        """
+        dec = self.decoder(topic)
+        keys = self._select(topic, dec.leaf_keys, fields) if dec.leaf_keys is not None else None
+        cache_key = None
+        if self._cache is not None:
+            cache_key = self._cache.entry_key(self.sha256, topic, keys if fields is not None else None)
+            hit = self._cache.get(cache_key)
+            if hit is not None:
+                cols, dmg = hit
+                self._record([Damage(**{**d, "topics": tuple(d["topics"])}) for d in dmg])
+                return cols
+        before = len(self.damage)
+        cols = self._decode(topic, keys)
+        if dec.leaf_keys is None and fields is not None:
+            sel = self._select(topic, [k for k in cols if k != "log_time_ns"], fields)
+            cols = {"log_time_ns": cols["log_time_ns"], **{k: cols[k] for k in sel}}
+        if cache_key is not None:
+            chunk_dmg = [d.to_dict() for d in self.damage[before:]] + [
+                d.to_dict() for d in self.damage if d.kind == "chunk" and topic in d.topics
+            ]
+            self._cache.put(cache_key, cols, chunk_dmg)
+        return cols
+
+    def frame(self, topic: str, fields: list[str] | str | None = None) -> Any:
+        """Columns of ``topic`` as a pandas DataFrame: fixed arrays and equal-length sequences
+        become ``name[i]`` columns (``name[i][j]`` for 2-D), ragged ones one column of arrays."""
+        import pandas as pd
+
+        cols = self.arrays(topic, fields)
+        data: dict[str, Any] = {}
+        for k, v in cols.items():
+            if v.ndim == 1:
+                data[k] = v
+            else:
+                flat = v.reshape(len(v), -1)
+                for j, idx in enumerate(np.ndindex(*v.shape[1:])):
+                    data[k + "".join(f"[{i}]" for i in idx)] = flat[:, j]
+        return pd.DataFrame(data)
+
+    def check(self) -> list[Damage]:
+        """Read and CRC-check every chunk (no decoding); returns the complete ``damage``."""
+        fh = sc.open_file(str(self.path))
+        found: list[Damage] = []
+        try:
+            for ref in self._scan.chunks:
+                if ref.offset in self._bad_chunks:
+                    continue
+                try:
+                    buf = sc.read_chunk(fh, ref)
+                    for cid, (offs, _) in (ref.index or {}).items():
+                        sc.locate_messages(buf, offs, cid)
+                except (sc.ChunkError, sc._Bad) as err:
+                    self._bad_chunks.add(ref.offset)
+                    found.append(self._chunk_damage(ref, err))
+        finally:
+            fh.close()
+        self._record(found)
+        return list(self.damage)
+
+
+def open_log(path: str | os.PathLike, cache_dir: str | os.PathLike | bool | None = None) -> Log:
+    """Open the MCAP log at ``path``.
+
+    Args:
+        path: the ``.mcap`` file.
+        cache_dir: folder of the Parquet column cache; None for ``logs/.cache`` under the
+            repository, False to disable caching.
+
+    Returns:
+        A :class:`Log`; damage recovered from is in ``log.damage`` (and a ``DamageWarning``).
+
+    Raises:
+        IngestError: the file is missing, not an MCAP file, or unreadable.
+    """
+    return Log(path, cache_dir=cache_dir)

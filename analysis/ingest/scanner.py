@@ -1,0 +1,703 @@
+"""Find every readable message in an MCAP file, even a damaged one.
+
+MCAP is simple: 8 magic bytes, then records (opcode u8, body length u64, body). Messages live
+in Chunk records (compressed, with a CRC of the uncompressed bytes), each followed by one
+MessageIndex record per channel (log time and offset of every message in the chunk). At the
+end, a Summary section (schemas, channels, statistics, one ChunkIndex per chunk, metadata and
+attachment indexes) and a Footer that points to it, then the magic again.
+
+Recovery strategy (the reason this module exists: mcap's seeking reader yields nothing from a
+file without a footer, and no reader we know continues past a bad chunk):
+
+1. **Summary first.** If the file ends with a Footer + magic, the footer's summary CRC
+   matches, every summary record parses, every ChunkIndex points inside the data section at
+   a Chunk record of the stated length, every MessageIndex record parses, and the message
+   counts of the indexes equal the Statistics record, the summary is trusted: the chunk list
+   and per-channel message offsets come from it without decompressing anything.
+2. **Linear scan otherwise.** Any failure above is recorded as damage (kind ``summary``,
+   ``footer``) and the data section is read record by record from byte 8. Chunks are
+   decompressed, CRC-checked and their records parsed to learn schemas, channels and message
+   offsets; messages outside chunks are gathered into pseudo-chunks ("loose" runs).
+   - A record whose declared length runs past the end of the file ends the scan: damage kind
+     ``truncated`` (where the file ends, which record was cut, its time range when its
+     header survived). Every complete chunk before it is kept.
+   - A record with an impossible opcode or length is skipped by *resynchronising*: the bytes
+     after it are searched for the next Chunk record whose header is self-consistent
+     (lengths add up, compression known); damage kind ``corrupt``.
+   - A chunk that does not decompress, fails its CRC or whose inner records do not parse is
+     skipped (kind ``chunk``) with its channels, time range and count taken from the
+     MessageIndex records that follow it (or the summary's ChunkIndex); other chunks go on.
+3. **Chunk content is checked when read.** With a trusted summary nothing is decompressed at
+   open; a chunk's CRC is checked when it is first read (:func:`read_chunk`), and a failure
+   there raises :class:`ChunkError`, which the caller records as damage.
+
+Only file offsets, headers and index arrays are held; chunk data is read and decompressed one
+chunk at a time.
+"""
+from __future__ import annotations
+
+import io
+import os
+import struct
+import zlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from mcap import records as mr
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import EndOfFile
+from mcap.opcode import Opcode
+
+from analysis.ingest.errors import IngestError
+
+MAGIC = b"\x89MCAP0\r\n"
+_FOOTER_LEN = 1 + 8 + 20
+_REC = struct.Struct("<BQ")
+_MSG_HDR = 31  # opcode 1 + length 8 + channel 2 + sequence 4 + log_time 8 + publish_time 8
+_KNOWN_COMPRESSION = ("", "zstd", "lz4")
+
+
+class ScanError(IngestError):
+    """The file is not an MCAP file at all, or cannot be opened."""
+
+
+class ChunkError(IngestError):
+    """One chunk cannot be read (decompression, CRC, inner records); the others still can."""
+
+
+@dataclass
+class Damage:
+    """One problem found in a log: what, where, and what it cost.
+
+    Attributes:
+        kind: ``truncated``, ``corrupt``, ``chunk``, ``summary``, ``footer``, ``attachment``,
+            ``encoding`` (a channel that cannot be decoded) or ``count``.
+        offset: byte offset in the file where the problem is.
+        detail: a sentence a user can act on.
+        topics: the topics whose messages were lost (when known).
+        first_ns, last_ns: log-time range of what was lost (when known).
+        count: messages lost (when known).
+    """
+
+    kind: str
+    offset: int
+    detail: str
+    topics: tuple[str, ...] = ()
+    first_ns: int | None = None
+    last_ns: int | None = None
+    count: int | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready form."""
+        return {
+            "kind": self.kind, "offset": self.offset, "detail": self.detail,
+            "topics": list(self.topics), "first_ns": self.first_ns, "last_ns": self.last_ns,
+            "count": self.count,
+        }
+
+
+@dataclass
+class ChunkRef:
+    """Where one chunk (or one run of messages outside chunks) is, and what it holds.
+
+    ``index`` maps channel id -> (record offsets in the uncompressed records, log times), or is
+    None when the chunk has no message index and must be parsed to find its messages.
+    """
+
+    offset: int
+    length: int
+    compression: str
+    uncompressed_size: int
+    uncompressed_crc: int
+    start_ns: int
+    end_ns: int
+    data_offset: int
+    data_length: int
+    loose: bool = False
+    index: dict[int, tuple[np.ndarray, np.ndarray]] | None = None
+
+
+@dataclass
+class Scan:
+    """Everything :func:`scan` learned about a file's structure."""
+
+    path: str
+    size: int
+    profile: str = ""
+    library: str = ""
+    schemas: dict[int, mr.Schema] = field(default_factory=dict)
+    channels: dict[int, mr.Channel] = field(default_factory=dict)
+    chunks: list[ChunkRef] = field(default_factory=list)
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    attachments: list[mr.Attachment] = field(default_factory=list)
+    damage: list[Damage] = field(default_factory=list)
+    used_summary: bool = False
+    summary_bytes: bytes = b""
+    stated_counts: dict[int, int] | None = None
+
+
+class _Bad(Exception):
+    """Internal: a structure does not parse (turned into damage, never escapes)."""
+
+
+def _parse(cls: Any, body: bytes) -> Any:
+    """Parse one record body with the ``mcap`` package's record class, checking its length."""
+    stream = ReadDataStream(io.BytesIO(body))
+    try:
+        rec = cls.read(stream)
+    except (EndOfFile, struct.error, UnicodeDecodeError, ValueError) as err:
+        raise _Bad(f"{cls.__name__} record does not parse ({err or type(err).__name__})") from err
+    if stream.count > len(body):
+        raise _Bad(f"{cls.__name__} record is shorter than its fields")
+    return rec
+
+
+class _File:
+    """Positional reads of a file (no shared file position, no mmap resident pages)."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        try:
+            self.fd = os.open(path, os.O_RDONLY)
+        except FileNotFoundError as err:
+            raise ScanError(f"{path}: no such file") from err
+        except IsADirectoryError as err:
+            raise ScanError(f"{path}: is a folder, not an MCAP file") from err
+        except OSError as err:
+            raise ScanError(f"{path}: cannot open ({err.strerror or err})") from err
+        self.size = os.fstat(self.fd).st_size
+
+    def read(self, offset: int, length: int) -> bytes:
+        if length <= 0 or offset >= self.size:
+            return b""
+        return os.pread(self.fd, min(length, self.size - offset), offset)
+
+    def close(self) -> None:
+        os.close(self.fd)
+
+
+def open_file(path: str) -> _File:
+    """Open ``path`` for positional reads; raises :class:`ScanError` naming it."""
+    if os.path.isdir(path):
+        raise ScanError(f"{path}: is a folder, not an MCAP file")
+    return _File(path)
+
+
+# ---------------------------------------------------------------------------- chunks
+
+def _decompress(compression: str, data: bytes, size: int) -> bytes:
+    if compression == "":
+        return bytes(data)
+    if compression == "zstd":
+        import zstandard
+
+        return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
+    if compression == "lz4":
+        import lz4.frame
+
+        return lz4.frame.decompress(data)
+    raise _Bad(f"unknown compression {compression!r}")
+
+
+def _chunk_header(body: bytes) -> tuple[int, int, int, int, str, int, int]:
+    """(start, end, uncompressed_size, crc, compression, data offset in body, data length)."""
+    if len(body) < 40:
+        raise _Bad("chunk header is cut short")
+    start, end, usize, crc, clen = struct.unpack_from("<QQQII", body, 0)
+    if clen > 64 or 32 + clen + 8 > len(body):
+        raise _Bad("chunk compression name length is impossible")
+    try:
+        comp = body[32:32 + clen].decode("ascii")
+    except UnicodeDecodeError as err:
+        raise _Bad("chunk compression name is not text") from err
+    (dlen,) = struct.unpack_from("<Q", body, 32 + clen)
+    doff = 32 + clen + 8
+    if doff + dlen != len(body):
+        raise _Bad(f"chunk data length {dlen} does not match its record length")
+    if comp not in _KNOWN_COMPRESSION:
+        raise _Bad(f"unknown compression {comp!r}")
+    return start, end, usize, crc, comp, doff, dlen
+
+
+def read_chunk(fh: _File, ref: ChunkRef) -> bytes:
+    """The uncompressed records of one chunk, CRC-checked.
+
+    Raises:
+        ChunkError: the chunk is cut short, does not decompress, or fails its CRC.
+    """
+    data = fh.read(ref.data_offset, ref.data_length)
+    if len(data) != ref.data_length:
+        raise ChunkError(f"{fh.path}: chunk at byte {ref.offset} is cut short by the end of the file")
+    if ref.loose:
+        return data
+    try:
+        out = _decompress(ref.compression, data, ref.uncompressed_size)
+    except _Bad as err:
+        raise ChunkError(f"{fh.path}: chunk at byte {ref.offset}: {err}") from err
+    except Exception as err:  # zstandard.ZstdError, lz4 RuntimeError: any failure means a bad chunk
+        raise ChunkError(f"{fh.path}: chunk at byte {ref.offset} does not decompress ({err})") from err
+    if len(out) != ref.uncompressed_size:
+        raise ChunkError(
+            f"{fh.path}: chunk at byte {ref.offset} decompresses to {len(out)} bytes, "
+            f"its header says {ref.uncompressed_size}"
+        )
+    if ref.uncompressed_crc and zlib.crc32(out) != ref.uncompressed_crc:
+        raise ChunkError(f"{fh.path}: chunk at byte {ref.offset} fails its CRC check")
+    return out
+
+
+def locate_messages(buf: bytes, offsets: np.ndarray, channel_id: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vectorised: (data start, data length, log time) of the message records at ``offsets``.
+
+    Raises:
+        _Bad: an offset does not point at a message record of ``channel_id`` inside ``buf``.
+    """
+    n = len(offsets)
+    if n == 0:
+        z = np.zeros(0, np.int64)
+        return z, z, z
+    arr = np.frombuffer(buf, np.uint8)
+    if int(offsets.max()) + _MSG_HDR > len(arr) or int(offsets.min()) < 0:
+        raise _Bad("message index points past the end of the chunk")
+    hdr = arr[offsets[:, None] + np.arange(_MSG_HDR)]
+    if not (hdr[:, 0] == Opcode.MESSAGE).all():
+        raise _Bad("message index points at a record that is not a message")
+    rec_len = hdr[:, 1:9].copy().view("<u8")[:, 0].astype(np.int64)
+    chan = hdr[:, 9:11].copy().view("<u2")[:, 0]
+    log_time = hdr[:, 15:23].copy().view("<u8")[:, 0].astype(np.int64)
+    if not (chan == channel_id).all():
+        raise _Bad("message index points at a message of another channel")
+    starts = offsets + _MSG_HDR
+    lens = rec_len - 22
+    if (lens < 0).any() or int((starts + lens).max()) > len(arr):
+        raise _Bad("a message runs past the end of its chunk")
+    return starts, lens, log_time
+
+
+def parse_records(buf: bytes, scan: Scan | None = None) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """Walk the records of an uncompressed chunk: message offsets per channel.
+
+    Schema and Channel records met on the way are added to ``scan``.
+
+    Raises:
+        _Bad: a record runs past the end of the chunk or does not parse.
+    """
+    pos, end = 0, len(buf)
+    offs: dict[int, list[int]] = {}
+    times: dict[int, list[int]] = {}
+    unpack = _REC.unpack_from
+    while pos < end:
+        if pos + 9 > end:
+            raise _Bad(f"record header cut short at byte {pos} of the chunk")
+        op, length = unpack(buf, pos)
+        if pos + 9 + length > end:
+            raise _Bad(f"record at byte {pos} of the chunk runs past its end")
+        if op == Opcode.MESSAGE:
+            if length < 22:
+                raise _Bad(f"message record at byte {pos} of the chunk is too short")
+            (ch,) = struct.unpack_from("<H", buf, pos + 9)
+            (t,) = struct.unpack_from("<Q", buf, pos + 15)
+            offs.setdefault(ch, []).append(pos)
+            times.setdefault(ch, []).append(t)
+        elif scan is not None and op in (Opcode.SCHEMA, Opcode.CHANNEL):
+            _learn(scan, op, buf[pos + 9:pos + 9 + length])
+        pos += 9 + length
+    return {ch: (np.asarray(o, np.int64), np.asarray(times[ch], np.int64)) for ch, o in offs.items()}
+
+
+def _learn(scan: Scan, op: int, body: bytes) -> None:
+    if op == Opcode.SCHEMA:
+        s = _parse(mr.Schema, body)
+        scan.schemas.setdefault(s.id, s)
+    else:
+        c = _parse(mr.Channel, body)
+        scan.channels.setdefault(c.id, c)
+
+
+def _parse_message_index(body: bytes) -> tuple[int, np.ndarray, np.ndarray]:
+    if len(body) < 6:
+        raise _Bad("message index record is too short")
+    ch, rlen = struct.unpack_from("<HI", body, 0)
+    if 6 + rlen > len(body) or rlen % 16:
+        raise _Bad("message index record length does not add up")
+    pairs = np.frombuffer(body, "<u8", rlen // 8, 6).reshape(-1, 2).astype(np.int64)
+    order = np.argsort(pairs[:, 1], kind="stable")  # file order, not time order
+    return ch, pairs[order, 1], pairs[order, 0]
+
+
+# ---------------------------------------------------------------------------- summary
+
+def _read_summary(fh: _File, scan: Scan) -> bool:
+    """Fill ``scan`` from the summary section; False (with damage noted) when untrustworthy."""
+    if fh.size < len(MAGIC) * 2 + _FOOTER_LEN:
+        scan.damage.append(Damage("footer", fh.size, f"file is {fh.size} bytes: too short for a footer"))
+        return False
+    tail = fh.read(fh.size - len(MAGIC) - _FOOTER_LEN, _FOOTER_LEN + len(MAGIC))
+    foot_off = fh.size - len(MAGIC) - _FOOTER_LEN
+    if tail[-8:] != MAGIC or tail[0] != Opcode.FOOTER:
+        scan.damage.append(Damage(
+            "footer", fh.size,
+            f"no footer: the file ends at byte {fh.size} without the closing magic "
+            "(a recorder that stopped early); reading it record by record",
+        ))
+        return False
+    s_start, s_off_start, s_crc = struct.unpack_from("<QQI", tail, 9)
+    if s_start == 0:
+        return False  # a valid file without a summary: linear scan, no damage
+    if not (8 <= s_start <= foot_off):
+        scan.damage.append(Damage("summary", foot_off, f"footer points at summary byte {s_start}, outside the file"))
+        return False
+    summary = fh.read(s_start, foot_off - s_start)
+    if s_crc:
+        crc = zlib.crc32(tail[:1 + 8 + 16], zlib.crc32(summary))
+        if crc != s_crc:
+            scan.damage.append(Damage("summary", s_start, "summary section fails its CRC check; reading the file record by record"))
+            return False
+    try:
+        ok = _parse_summary(fh, scan, summary, s_start)
+        if not ok:
+            scan.schemas.clear()
+            scan.channels.clear()
+            scan.chunks.clear()
+        return ok
+    except _Bad as err:
+        scan.damage.append(Damage("summary", s_start, f"summary section unusable ({err}); reading the file record by record"))
+        scan.schemas.clear()
+        scan.channels.clear()
+        scan.chunks.clear()
+        scan.metadata.clear()
+        scan.attachments.clear()
+        return False
+
+
+def _parse_summary(fh: _File, scan: Scan, summary: bytes, s_start: int) -> bool:
+    pos = 0
+    chunk_idx: list[mr.ChunkIndex] = []
+    meta_idx: list[mr.MetadataIndex] = []
+    att_idx: list[mr.AttachmentIndex] = []
+    stats = None
+    while pos < len(summary):
+        if pos + 9 > len(summary):
+            raise _Bad("a summary record is cut short")
+        op, length = _REC.unpack_from(summary, pos)
+        body = summary[pos + 9:pos + 9 + length]
+        if len(body) != length:
+            raise _Bad("a summary record runs past the footer")
+        if op in (Opcode.SCHEMA, Opcode.CHANNEL):
+            _learn(scan, op, body)
+        elif op == Opcode.CHUNK_INDEX:
+            chunk_idx.append(_parse(mr.ChunkIndex, body))
+        elif op == Opcode.STATISTICS:
+            stats = _parse(mr.Statistics, body)
+        elif op == Opcode.METADATA_INDEX:
+            meta_idx.append(_parse(mr.MetadataIndex, body))
+        elif op == Opcode.ATTACHMENT_INDEX:
+            att_idx.append(_parse(mr.AttachmentIndex, body))
+        pos += 9 + length
+    if stats is not None and stats.message_count and not chunk_idx:
+        return False  # messages outside chunks: only a linear scan finds them
+    for ci in sorted(chunk_idx, key=lambda c: c.chunk_start_offset):
+        scan.chunks.append(_chunk_from_index(fh, scan, ci, s_start))
+    counts: dict[int, int] = {}
+    for ref in scan.chunks:
+        for ch, (o, _) in (ref.index or {}).items():
+            counts[ch] = counts.get(ch, 0) + len(o)
+            if ch not in scan.channels:
+                raise _Bad(f"message index names channel {ch}, which the summary does not declare")
+    if any(ref.index is None for ref in scan.chunks):
+        return False  # valid, just unindexed: the linear scan finds the messages
+    if stats is not None:
+        stated = {k: v for k, v in stats.channel_message_counts.items() if v}
+        if sum(counts.values()) != stats.message_count or (stated and stated != counts):
+            raise _Bad("the message indexes do not add up to the statistics' message counts")
+        scan.stated_counts = dict(stats.channel_message_counts)
+    for mi in meta_idx:
+        rec = _read_record(fh, mi.offset, mi.length, Opcode.METADATA, mr.Metadata)
+        scan.metadata[rec.name] = dict(rec.metadata)
+    for ai in att_idx:
+        body = fh.read(ai.offset + 9, ai.length - 9)
+        _add_attachment(scan, ai.offset, body)
+    scan.summary_bytes = summary
+    return True
+
+
+def _chunk_from_index(fh: _File, scan: Scan, ci: mr.ChunkIndex, s_start: int) -> ChunkRef:
+    if ci.chunk_start_offset < 8 or ci.chunk_start_offset + ci.chunk_length > s_start:
+        raise _Bad(f"chunk index points at bytes {ci.chunk_start_offset}+{ci.chunk_length}, past the data section")
+    head = fh.read(ci.chunk_start_offset, 9 + 40 + 64)
+    op, length = _REC.unpack_from(head, 0)
+    if op != Opcode.CHUNK or 9 + length != ci.chunk_length:
+        raise _Bad(f"chunk index points at byte {ci.chunk_start_offset}, where no chunk of that length starts")
+    start, end, usize, crc, clen = struct.unpack_from("<QQQII", head, 9)
+    if clen > 64:
+        raise _Bad(f"chunk at byte {ci.chunk_start_offset} has an impossible header")
+    comp = head[9 + 32:9 + 32 + clen].decode("ascii", "replace")
+    (dlen,) = struct.unpack_from("<Q", head, 9 + 32 + clen)
+    doff = ci.chunk_start_offset + 9 + 32 + clen + 8
+    if doff + dlen != ci.chunk_start_offset + ci.chunk_length:
+        raise _Bad(f"chunk at byte {ci.chunk_start_offset}: data length does not match the record")
+    ref = ChunkRef(ci.chunk_start_offset, ci.chunk_length, comp, usize, crc, start, end, doff, dlen)
+    index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    if ci.message_index_offsets:
+        lo = min(ci.message_index_offsets.values())
+        block = fh.read(lo, ci.message_index_length)
+        if len(block) != ci.message_index_length:
+            raise _Bad("message indexes run past the end of the file")
+        for ch, off in ci.message_index_offsets.items():
+            p = off - lo
+            if p < 0 or p + 9 > len(block):
+                raise _Bad("message index offset outside its block")
+            op, length = _REC.unpack_from(block, p)
+            if op != Opcode.MESSAGE_INDEX:
+                raise _Bad(f"no message index record at byte {off}")
+            cid, o, t = _parse_message_index(block[p + 9:p + 9 + length])
+            if cid != ch:
+                raise _Bad(f"message index at byte {off} is for channel {cid}, not {ch}")
+            if len(o):
+                index[ch] = (o, t)
+        ref.index = index
+    elif ci.message_index_length == 0 and ci.uncompressed_size == 0:
+        ref.index = {}
+    return ref
+
+
+def _read_record(fh: _File, offset: int, length: int, opcode: int, cls: Any) -> Any:
+    raw = fh.read(offset, length)
+    if len(raw) < 9:
+        raise _Bad(f"record at byte {offset} is past the end of the file")
+    op, blen = _REC.unpack_from(raw, 0)
+    if op != opcode or 9 + blen != length:
+        raise _Bad(f"index points at byte {offset}, where no {cls.__name__} record starts")
+    return _parse(cls, raw[9:])
+
+
+def _add_attachment(scan: Scan, offset: int, body: bytes) -> None:
+    try:
+        att = _parse(mr.Attachment, body)
+    except _Bad as err:
+        scan.damage.append(Damage("attachment", offset, f"attachment record does not parse ({err}); skipped"))
+        return
+    (crc,) = struct.unpack_from("<I", body, len(body) - 4)
+    if crc and zlib.crc32(body[:-4]) != crc:
+        scan.damage.append(Damage("attachment", offset, f"attachment {att.name!r} fails its CRC check; skipped"))
+        return
+    scan.attachments.append(att)
+
+
+# ---------------------------------------------------------------------------- linear scan
+
+def _resync(fh: _File, start: int) -> int | None:
+    """The offset of the next self-consistent Chunk record at or after ``start``, or None."""
+    block = 1 << 20
+    pos = start
+    while pos < fh.size:
+        buf = fh.read(pos, block + 64)
+        i = buf.find(b"\x06", 0)
+        while 0 <= i < min(block, len(buf)):
+            q = pos + i
+            head = fh.read(q, 9 + 40 + 64)
+            if len(head) >= 9 + 40:
+                _, length = _REC.unpack_from(head, 0)
+                if q + 9 + length <= fh.size and length >= 40:
+                    try:
+                        start_ns, end_ns, usize, crc, clen = struct.unpack_from("<QQQII", head, 9)
+                        if clen <= 16 and head[9 + 32:9 + 32 + clen].decode("ascii") in _KNOWN_COMPRESSION:
+                            (dlen,) = struct.unpack_from("<Q", head, 9 + 32 + clen)
+                            if 32 + clen + 8 + dlen == length and start_ns <= end_ns:
+                                return q
+                    except (struct.error, UnicodeDecodeError):
+                        pass
+            i = buf.find(b"\x06", i + 1)
+        pos += block
+    return None
+
+
+def _linear_scan(fh: _File, scan: Scan) -> None:
+    pos = len(MAGIC)
+    last_chunk: ChunkRef | None = None
+    pending_bad: Damage | None = None  # a bad chunk whose message indexes may follow
+    bad_counts: dict[int, int] = {}
+    loose: list[tuple[int, int]] = []  # (record offset, record length) of messages outside chunks
+
+    def flush_bad() -> None:
+        nonlocal pending_bad, bad_counts
+        if pending_bad is not None:
+            if bad_counts:
+                pending_bad.count = sum(bad_counts.values())
+                pending_bad.topics = tuple(_topic(scan, c) for c in sorted(bad_counts))
+            scan.damage.append(pending_bad)
+        pending_bad, bad_counts = None, {}
+
+    def flush_loose() -> None:
+        if loose:
+            lo, hi = loose[0][0], loose[-1][0] + loose[-1][1]
+            ref = ChunkRef(lo, hi - lo, "", hi - lo, 0, 0, 0, lo, hi - lo, loose=True)
+            ref.index = None
+            scan.chunks.append(ref)
+            loose.clear()
+
+    while pos < fh.size:
+        head = fh.read(pos, 9)
+        if len(head) < 9:
+            scan.damage.append(Damage(
+                "truncated", pos,
+                f"file ends at byte {fh.size}, inside the header of a record starting at byte {pos}",
+            ))
+            break
+        op, length = _REC.unpack_from(head, 0)
+        end = pos + 9 + length
+        if op == 0 or (op < 0x80 and op > Opcode.DATA_END) or end > fh.size:
+            nxt = _resync(fh, pos + 1) if (op == 0 or op > Opcode.DATA_END or end > fh.size) else None
+            if end > fh.size and nxt is None:
+                flush_bad()
+                scan.damage.append(_truncated(fh, scan, pos, op, length))
+                break
+            if nxt is None:
+                flush_bad()
+                scan.damage.append(Damage("corrupt", pos, f"record at byte {pos} has opcode {op:#x} and length {length}, which cannot be; nothing readable follows"))
+                break
+            flush_bad()
+            scan.damage.append(Damage(
+                "corrupt", pos,
+                f"bytes {pos}..{nxt} do not parse as records (opcode {op:#x}, length {length}); "
+                f"skipped to the next chunk at byte {nxt}; messages in between are lost",
+            ))
+            pos = nxt
+            continue
+        if op != Opcode.MESSAGE_INDEX:
+            flush_bad()
+        if op != Opcode.MESSAGE:
+            flush_loose()
+        if op == Opcode.CHUNK:
+            body = fh.read(pos + 9, length)
+            try:
+                start, endt, usize, crc, comp, doff, dlen = _chunk_header(body)
+            except _Bad as err:
+                pending_bad = Damage("chunk", pos, f"chunk at byte {pos}: {err}; skipped")
+                pos = end
+                continue
+            ref = ChunkRef(pos, 9 + length, comp, usize, crc, start, endt, pos + 9 + doff, dlen)
+            try:
+                data = read_chunk(fh, ref)
+                ref.index = parse_records(data, scan)
+                scan.chunks.append(ref)
+                last_chunk = ref
+            except (ChunkError, _Bad) as err:
+                msg = str(err).split(": ", 1)[-1] if isinstance(err, ChunkError) else f"chunk at byte {pos}: {err}"
+                pending_bad = Damage("chunk", pos, f"{msg}; skipped", first_ns=start, last_ns=endt)
+            del body
+        elif op == Opcode.MESSAGE_INDEX:
+            body = fh.read(pos + 9, length)
+            if pending_bad is not None:
+                try:
+                    ch, o, _ = _parse_message_index(body)
+                    if len(o):
+                        bad_counts[ch] = len(o)
+                except _Bad:
+                    pass
+        elif op == Opcode.MESSAGE:
+            loose.append((pos, 9 + length))
+            body = fh.read(pos + 9, min(length, 22))
+            if len(body) >= 2:
+                pass
+        elif op in (Opcode.SCHEMA, Opcode.CHANNEL):
+            try:
+                _learn(scan, op, fh.read(pos + 9, length))
+            except _Bad as err:
+                scan.damage.append(Damage("corrupt", pos, f"record at byte {pos}: {err}; skipped"))
+        elif op == Opcode.HEADER:
+            try:
+                h = _parse(mr.Header, fh.read(pos + 9, length))
+                scan.profile, scan.library = h.profile, h.library
+            except _Bad:
+                pass
+        elif op == Opcode.METADATA:
+            try:
+                m = _parse(mr.Metadata, fh.read(pos + 9, length))
+                scan.metadata[m.name] = dict(m.metadata)
+            except _Bad as err:
+                scan.damage.append(Damage("corrupt", pos, f"metadata record at byte {pos}: {err}; skipped"))
+        elif op == Opcode.ATTACHMENT:
+            _add_attachment(scan, pos, fh.read(pos + 9, length))
+        elif op in (Opcode.DATA_END, Opcode.FOOTER):
+            break
+        pos = end
+    flush_bad()
+    flush_loose()
+    for ref in scan.chunks:
+        if ref.loose:
+            try:
+                ref.index = parse_records(fh.read(ref.data_offset, ref.data_length), scan)
+            except _Bad as err:
+                scan.damage.append(Damage("corrupt", ref.offset, f"messages at byte {ref.offset}: {err}"))
+                ref.index = {}
+            times = [t for _, t in ref.index.values() if len(t)]
+            if times:
+                ref.start_ns = int(min(t.min() for t in times))
+                ref.end_ns = int(max(t.max() for t in times))
+    del last_chunk
+
+
+def _topic(scan: Scan, channel_id: int) -> str:
+    ch = scan.channels.get(channel_id)
+    return ch.topic if ch else f"<channel {channel_id}>"
+
+
+_OPNAMES = {int(o): o.name.lower().replace("_", " ") for o in Opcode}
+
+
+def _truncated(fh: _File, scan: Scan, pos: int, op: int, length: int) -> Damage:
+    what = _OPNAMES.get(op, f"opcode {op:#x}")
+    missing = pos + 9 + length - fh.size
+    d = Damage(
+        "truncated", pos,
+        f"file ends at byte {fh.size}, {missing} bytes into a {what} record starting at byte {pos} "
+        f"(declared {9 + length} bytes); it and everything after it (summary, footer) are lost",
+    )
+    if op == Opcode.CHUNK:
+        head = fh.read(pos + 9, 16)
+        if len(head) == 16:
+            d.first_ns, d.last_ns = struct.unpack("<QQ", head)
+            d.detail += (
+                f"; the cut chunk held messages logged {d.first_ns}..{d.last_ns} ns"
+            )
+    return d
+
+
+def scan(path: str | os.PathLike) -> Scan:
+    """Read the structure of the MCAP file at ``path`` (see the module docstring).
+
+    Returns:
+        A :class:`Scan`; ``damage`` lists what could not be read.
+
+    Raises:
+        ScanError: the file is missing, unreadable, or does not start with the MCAP magic.
+    """
+    path = os.fspath(path)
+    fh = open_file(path)
+    try:
+        head = fh.read(0, len(MAGIC))
+        if head != MAGIC:
+            what = "is empty" if fh.size == 0 else "is not an MCAP file (no MCAP magic at byte 0)"
+            raise ScanError(f"{path}: {what}")
+        result = Scan(path=path, size=fh.size)
+        try:
+            rec = fh.read(8, 9)
+            if len(rec) == 9 and rec[0] == Opcode.HEADER:
+                (hlen,) = struct.unpack_from("<Q", rec, 1)
+                h = _parse(mr.Header, fh.read(17, min(hlen, 1 << 16)))
+                result.profile, result.library = h.profile, h.library
+        except _Bad:
+            pass
+        result.used_summary = _read_summary(fh, result)
+        if not result.used_summary:
+            result.schemas.clear()
+            result.channels.clear()
+            result.chunks.clear()
+            result.metadata.clear()
+            result.attachments.clear()
+            _linear_scan(fh, result)
+        return result
+    finally:
+        fh.close()
