@@ -1,6 +1,6 @@
 """Batched witnesses benchmark: samples/s per core, and the accuracy of SVD vs Gram eigenvalues.
 
-    .venv/bin/python bench/bench_witnesses.py [--n 50000] [--repeats 5]
+    .venv/bin/python bench/bench_witnesses.py [--n 50000] [--repeats 5] [--scale]
 
 Pinned to one thread (OMP/OPENBLAS/MKL = 1, set before numpy loads) so the figures are per core.
 In one run, on N random configurations of the breve model (seeded):
@@ -10,6 +10,7 @@ In one run, on N random configurations of the breve model (seeded):
   svd         the batched np.linalg.svd(compute_uv=False) of the (N,6,7) and (N,12,13) stacks alone
   gram eigh   the alternative: eigvalsh of the Gram matrices (N,6,6) and (N,12,12)
   whole       batch_witnesses(method="numpy") and batch_witnesses(method="pinocchio")
+with --scale, the whole path at N = 20k / 50k / 100k and three chunk sizes;
 then the relative error of sqrt(eigvalsh(A A^T)) against the SVD at s_min ~ 1e-2 .. 1e-8 (the
 elbow swept toward the reach singularity, wrist bent). Prints medians, ratios against the naive baseline measured in
 the same run, and a markdown block for BENCHMARKS.md.
@@ -91,6 +92,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=50_000, help="configurations (default 50000)")
     ap.add_argument("--repeats", type=int, default=5, help="repeats per measure (median)")
+    ap.add_argument("--scale", action="store_true", help="also the whole path at N = 20k, 50k, 100k and chunk sizes")
     args = ap.parse_args()
     robot = RobotModel()
     rng = np.random.default_rng(2026)
@@ -102,6 +104,14 @@ def main() -> int:
     print("|---|---:|---:|")
     for name, value in sp.items():
         print(f"| {name} | {value:,.0f} | {value / base:.1f} |")
+    if args.scale:
+        print("\n| N | chunk | whole, numpy (samples/s) |")
+        print("|---:|---:|---:|")
+        for n in (20_000, 50_000, 100_000):
+            Qn = np.array([robot.random_configuration(rng) for _ in range(n)])
+            for chunk in (1024, 4096, 16384):
+                rate = n / median_time(lambda: batch_witnesses(robot, Qn, chunk=chunk), args.repeats)  # noqa: B023
+                print(f"| {n:,} | {chunk} | {rate:,.0f} |")
     print("\n| elbow (rad) | s_min_J (SVD) | Gram rel. err | s_min_G (SVD) | Gram rel. err |")
     print("|---:|---:|---:|---:|---:|")
     for e, sj, ej, sg, eg in gram_accuracy(robot):
