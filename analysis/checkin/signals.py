@@ -277,8 +277,8 @@ def evaluate_signals(template: Template, fetch: Fetch, *, source: str = "") -> S
     Raises:
         SignalError: a missing topic or field, an empty clock, a field that is not numeric,
             shapes a derived signal cannot combine.
-        TemplateError: a metric names a 2-D signal (reducers take 1-D signals), reported at
-            the metric's line of the template.
+        TemplateError: a metric, figure or window names a signal that turns out 2-D,
+            reported at its line of the template (see :func:`check_metric_shapes`).
     """
     source = source or "<log>"
     clock = template.alignment.clock
@@ -313,20 +313,26 @@ def evaluate_signals(template: Template, fetch: Fetch, *, source: str = "") -> S
 
 
 def check_metric_shapes(template: Template, signals: Signals) -> None:
-    """Every metric's signal must be 1-D (reducers take 1-D signals).
+    """Every signal a metric reduces, a figure draws or a window selects on must be 1-D.
+
+    The template alone cannot always tell (a logged field's shape is in the log), so this runs
+    on the first evaluated log and reports the problem as a template error.
 
     Raises:
-        TemplateError: at the metric's ``signal`` line of the template, saying the shape.
+        TemplateError: at the metric's / figure's / window's ``signal`` line, saying the shape.
     """
     from analysis.checkin.template import TemplateError
 
-    for name, metric in template.metrics.items():
-        values = signals.values[metric.signal]
+    users = [("metrics", name, m.signal, "reducers take") for name, m in template.metrics.items()]
+    users += [("figures", name, f.signal, "an overlay draws") for name, f in template.figures.items()]
+    users += [("windows", name, w.signal, "a window selects on") for name, w in template.windows.items() if w.signal]
+    for section, name, signal, what in users:
+        values = signals.values[signal]
         if values.ndim != 1:
-            err = template.doc.error(("metrics", name, "signal"),
-                                     f"signal '{metric.signal}' is {values.ndim}-D {values.shape[1:]} in "
-                                     f"{signals.source}; reducers take 1-D signals: use "
-                                     f"{{column: [{metric.signal}, i]}} or {{norm: {metric.signal}}}")
+            err = template.doc.error((section, name, "signal"),
+                                     f"signal '{signal}' is {values.ndim}-D {values.shape[1:]} in "
+                                     f"{signals.source}; {what} 1-D signals: use "
+                                     f"{{column: [{signal}, i]}} or {{norm: {signal}}}")
             raise TemplateError(str(err))
 
 

@@ -449,14 +449,40 @@ def _signals(doc: YamlDoc, data: Any) -> dict[str, SignalSpec]:
         parsed[name] = (kind, s, inputs, index)
     order = _dependency_order(doc, {n: p[2] for n, p in parsed.items()})
     out: dict[str, SignalSpec] = {}
+    ndim: dict[str, int | None] = {}
     for name in order:
         kind, s, inputs, index = parsed[name]
+        ndim[name] = _static_ndim(doc, name, kind, inputs, ndim)
         unit = s["unit"] if s["unit"] is not None else _derived_unit(kind, inputs, out)
         out[name] = SignalSpec(name=name, kind=kind, topic=s["topic"], field=s["field"], inputs=inputs, index=index,
                                unit=unit, align=s["align"],
                                tolerance_s=None if s["tolerance_s"] is None else float(s["tolerance_s"]),
                                description=s["description"])
     return out
+
+
+def _static_ndim(doc: YamlDoc, name: str, kind: str, inputs: tuple[str, ...],
+                 known: Mapping[str, int | None]) -> int | None:
+    """The number of dimensions of a signal where the template alone decides it (None: the log does).
+
+    ``norm`` and ``column`` give 1-D signals; ``versine`` keeps its input's; ``diff`` its inputs'.
+
+    Raises:
+        TemplateError: a ``column`` of a signal that is 1-D by construction.
+    """
+    if kind == "column":
+        if known[inputs[0]] == 1:
+            raise _fail(doc, ("signals", name, "column", 0),
+                        f"column of '{inputs[0]}', which is 1-D (a norm or a column); column needs a 2-D signal")
+        return 1
+    if kind == "norm":
+        return 1
+    if kind == "diff":
+        a, b = (known[i] for i in inputs)
+        return a if a is not None else b
+    if kind == "versine":
+        return known[inputs[0]]
+    return None
 
 
 #: kind -> unit of a derived signal from the specs of its inputs

@@ -277,6 +277,12 @@ def test_shape_errors(tmp_path: Path) -> None:
     line = text.splitlines().index("  zb: {reducer: max, signal: err}") + 1
     assert str(err.value) == (f"{tmp_path / 't.yaml'}:{line}: metrics.zb.signal: signal 'err' is 2-D (3,) in a.mcap; "
                               "reducers take 1-D signals: use {column: [err, i]} or {norm: err}")
+    text = TEMPLATE.replace("seen: {signal: in_fov}", "seen: {signal: q}")
+    with pytest.raises(TemplateError) as err:
+        evaluate_signals(_template(tmp_path, text), _Fetch(_logs()), source="a.mcap")
+    line = text.splitlines().index("  seen: {signal: q}") + 1
+    assert str(err.value) == (f"{tmp_path / 't.yaml'}:{line}: windows.seen.signal: signal 'q' is 2-D (14,) in a.mcap; "
+                              "a window selects on 1-D signals: use {column: [q, i]} or {norm: q}")
     logs = _logs()
     logs["/com"]["p_c_ref"] = logs["/com"]["p_c_ref"][:, :2]
     with pytest.raises(SignalError, match=r"signal 'err': diff of 'p_c' \(3,\) and 'p_c_ref' \(2,\): shapes differ"):

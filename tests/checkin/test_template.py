@@ -199,6 +199,9 @@ CASES = {
                          "signals.z_b.align: 'align' applies to topic signals only; 'z_b' is derived (versine)"),
     "bad_column": ("{column: [q, 7]}", "{column: [q, -1]}", None,
                    "signals.q_arm0.column: expected [signal, index] with index an integer >= 0, got ['q', -1]"),
+    "column_of_1d": ("{column: [q, 7]}", "{column: [p_c_err_norm, 0]}", None,
+                     "signals.q_arm0.column[0]: column of 'p_c_err_norm', which is 1-D (a norm or a column); "
+                     "column needs a 2-D signal"),
     "window_equals_without_signal": ("operational: {signal: phase, equals: 1}", "operational: {equals: 1}", None,
                                      "windows.operational.equals: 'equals' needs 'signal' (the signal compared with it)"),
     "window_unknown_signal": ("operational: {signal: phase, equals: 1}", "operational: {signal: phse, equals: 1}", None,
