@@ -17,6 +17,7 @@ filter factors, and the Gamma velocity reconstruction (:func:`reconstruct_veloci
 """
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -46,8 +47,8 @@ class RobotError(CheckinError):
 class RobotModel:
     """The breve URDF loaded by Pinocchio with a free-flyer root, plus its working data.
 
-    Cheap to create (a few ms): create one per process; the ``data`` buffer is not
-    thread-safe.
+    Cheap to create (under a millisecond): create one per process or thread; the ``data``
+    buffer is overwritten by every call.
 
     Args:
         urdf_path: a URDF file; ``None`` loads the committed ``breve.urdf``.
@@ -61,6 +62,14 @@ class RobotModel:
         path = Path(urdf_path) if urdf_path is not None else DEFAULT_URDF
         if not path.is_file():
             raise RobotError(f"{path}: URDF not found")
+        # Parse the XML first: a clear line/column for broken files, and urdfdom (which prints
+        # its own errors to stderr) only ever sees well-formed <robot> documents.
+        try:
+            root = ET.parse(path).getroot()
+        except (ET.ParseError, OSError) as err:
+            raise RobotError(f"{path}: not a readable XML file: {err}") from err
+        if root.tag != "robot":
+            raise RobotError(f"{path}: not a URDF: the root element is <{root.tag}>, expected <robot>")
         try:
             model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
         except (ValueError, RuntimeError) as err:

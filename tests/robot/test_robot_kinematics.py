@@ -139,8 +139,16 @@ def test_bad_input_is_a_clear_error(tmp_path) -> None:
         RobotModel(tmp_path / "missing.urdf")
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='x'><link name='a'>")
-    with pytest.raises(RobotError, match=str(bad)):
+    with pytest.raises(RobotError, match=f"{bad}: not a readable XML file: .*line 1"):
         RobotModel(bad)
+    other = tmp_path / "other.urdf"
+    other.write_text("<sdf version='1.6'/>")
+    with pytest.raises(RobotError, match="root element is <sdf>"):
+        RobotModel(other)
+    no_camera = tmp_path / "no_camera.urdf"
+    no_camera.write_text(DEFAULT_URDF.read_text().replace('"camera"', '"lens"'))
+    with pytest.raises(RobotError, match="no frame named 'camera'"):
+        RobotModel(no_camera)
     robot = RobotModel()
     with pytest.raises(RobotError, match="shape"):
         maps(robot, np.zeros(7))
