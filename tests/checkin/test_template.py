@@ -1,9 +1,13 @@
 """Template schema: a valid round trip, and one test per kind of error with its full message."""
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from analysis.checkin.template import (
     ClaimSpec, Evidence, Gate, Improve, MetricSpec, SignalSpec, TemplateError, WindowSpec, load_claims, load_template,
@@ -302,3 +306,44 @@ def test_the_demo_template_loads() -> None:
     assert t.runs.incumbent in {c.incumbent for c in t.claims} | {t.runs.incumbent}
     for m in t.metrics.values():
         assert m.signal in t.signals and m.window in t.windows
+
+
+def _paths(data: object, prefix: tuple = ()) -> list[tuple]:
+    out = [prefix] if prefix else []
+    if isinstance(data, dict):
+        for k, v in data.items():
+            out += _paths(v, prefix + (k,))
+    elif isinstance(data, list):
+        for i, v in enumerate(data):
+            out += _paths(v, prefix + (i,))
+    return out
+
+
+_BASE_DATA = yaml.safe_load(BASE)
+_BASE_PATHS = _paths(_BASE_DATA)
+_junk = st.recursive(
+    st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.floats(allow_nan=True), st.text(max_size=6),
+              st.sampled_from(["p_c", "whole", "operational", "p99", "floor", "lower", "<=", "q", "1"])),
+    lambda inner: st.one_of(st.lists(inner, max_size=3), st.dictionaries(st.sampled_from(
+        ["signal", "floor", "reducer", "topic", "field", "norm", "value", "relative", "y", "x"]), inner, max_size=3)),
+    max_leaves=6,
+)
+
+
+@given(st.sampled_from(_BASE_PATHS), _junk, st.booleans())
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_any_mutation_is_a_template_error_or_loads(tmp_path: Path, where: tuple, junk: object, delete: bool) -> None:
+    data = copy.deepcopy(_BASE_DATA)
+    parent = data
+    for key in where[:-1]:
+        parent = parent[key]
+    if delete and isinstance(parent, dict):
+        del parent[where[-1]]
+    else:
+        parent[where[-1]] = junk
+    path = tmp_path / "fuzz.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    try:
+        load_template(path)
+    except TemplateError as err:
+        assert str(err).startswith(f"{path}") and "\n" not in str(err)
