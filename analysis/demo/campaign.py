@@ -1,0 +1,115 @@
+"""``checkin simulate``: fly every run of a campaign and write one MCAP per run.
+
+:func:`simulate_campaign` is the public entry (the Orchestrator calls it on a fresh clone);
+:func:`main` is the CLI handler. Runs fan out over local processes (``jobs``, default the
+machine's cores), each process keeping one :class:`~analysis.robot.RobotModel`; a tqdm bar on
+stderr counts finished runs. Files are ``DIR/<variant>.mcap``, or ``DIR/<variant>_s<seed>.mcap``
+when a variant has several seeds, each written atomically.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from tqdm import tqdm
+
+from analysis.demo.config import CampaignError, RunSpec, load_campaign
+from analysis.provenance import REPO_ROOT
+
+#: The demo campaign shipped with the repository.
+DEFAULT_CAMPAIGN = REPO_ROOT / "analysis_YAMLs" / "campaigns" / "demo.yaml"
+
+_ROBOT = None
+
+
+def _robot():
+    """One robot model per process (cheap, but its data buffer is reused across runs)."""
+    global _ROBOT
+    if _ROBOT is None:
+        from analysis.robot import RobotModel
+
+        _ROBOT = RobotModel()
+    return _ROBOT
+
+
+def run_one(spec: RunSpec, path: str | Path) -> Path:
+    """Simulate one run and write its MCAP to ``path``.
+
+    Raises:
+        CheckinError: bad parameters (mission, controller, plant) or an unwritable path.
+    """
+    from analysis.demo.mcapio import write_run
+    from analysis.demo.simulate import simulate_run
+
+    result = simulate_run(spec.params, spec.seed, robot=_robot())
+    return write_run(result, spec, path)
+
+
+def plan(campaign: str | Path, out_dir: str | Path, *, duration: float | None = None, rate: float | None = None,
+         seeds: int | None = None, variants: list[str] | None = None) -> list[tuple[RunSpec, Path]]:
+    """The runs of a campaign and the file each one goes to (nothing is simulated).
+
+    Raises:
+        CampaignError: see :func:`analysis.demo.config.load_campaign` and ``Campaign.runs``.
+    """
+    camp = load_campaign(campaign)
+    specs = camp.runs(seeds=seeds, variants=variants, duration=duration, rate=rate)
+    several = (seeds if seeds is not None else camp.seeds) > 1
+    out = Path(out_dir)
+    return [(spec, out / f"{spec.stem(several)}.mcap") for spec in specs]
+
+
+def simulate_campaign(campaign: str | Path, out_dir: str | Path, *, duration: float | None = None,
+                      rate: float | None = None, seeds: int | None = None, variants: list[str] | None = None,
+                      jobs: int | None = None, progress: bool = True) -> list[Path]:
+    """Simulate every run of ``campaign`` into ``out_dir``.
+
+    Args:
+        campaign: the campaign YAML (:data:`DEFAULT_CAMPAIGN` for the demo).
+        out_dir: folder for the logs (created).
+        duration, rate: override ``mission.duration`` / ``mission.rate`` of every run.
+        seeds: seeds per variant (seed values 0..N-1); default the campaign's.
+        variants: only these variants; default all, in campaign order.
+        jobs: worker processes; default the machine's cores; 1 runs in this process.
+        progress: show a tqdm bar on stderr.
+
+    Returns:
+        The written MCAP paths, in campaign order.
+
+    Raises:
+        CampaignError: the campaign is invalid or names an unknown variant; ``--jobs`` < 1.
+        CheckinError: a run's parameters are out of range, or ``out_dir`` is not writable.
+    """
+    runs = plan(campaign, out_dir, duration=duration, rate=rate, seeds=seeds, variants=variants)
+    n_jobs = jobs if jobs is not None else (os.cpu_count() or 1)
+    if n_jobs < 1:
+        raise CampaignError(f"{campaign}: --jobs must be at least 1, got {n_jobs}")
+    n_jobs = min(n_jobs, len(runs))
+    bar = tqdm(total=len(runs), unit="run", desc="simulate", disable=not progress, file=sys.stderr)
+    done: dict[int, Path] = {}
+    try:
+        if n_jobs == 1:
+            for i, (spec, path) in enumerate(runs):
+                done[i] = run_one(spec, path)
+                bar.update()
+        else:
+            with ProcessPoolExecutor(max_workers=n_jobs) as pool:
+                futures = {pool.submit(run_one, spec, path): i for i, (spec, path) in enumerate(runs)}
+                for fut in as_completed(futures):
+                    done[futures[fut]] = fut.result()
+                    bar.update()
+    finally:
+        bar.close()
+    return [done[i] for i in range(len(runs))]
+
+
+def main(args: argparse.Namespace) -> int:
+    """CLI handler of ``checkin simulate``; prints the written paths, one per line."""
+    paths = simulate_campaign(args.campaign, args.out, duration=args.duration, rate=args.rate, seeds=args.seeds,
+                              variants=args.variants, jobs=args.jobs, progress=True)
+    for p in paths:
+        print(p)
+    return 0

@@ -1,0 +1,189 @@
+"""Campaign files: a base config, variants as dotted-key overrides, seeds, run defaults.
+
+A campaign YAML (``analysis_YAMLs/campaigns/demo.yaml``)::
+
+    campaign: demo                  # name written into every log's metadata
+    mission_id: inspection_pass_v1
+    seeds: 1                        # seeds per variant (seed values 0..N-1)
+    base:                           # the full parameter tree (nested mappings)
+      mission: {targeting: on, duration: 60.0, rate: 50.0, ...}
+      controller: {...}
+      plant: {...}
+    variants:                       # name -> {dotted.key: value}
+      incumbent: {}
+      low_onset: {controller.base.gamma_regularization.floor: 0.020}
+
+Parameters are handled flat, as ``{"controller.base.gamma_regularization.floor": 0.05, ...}``
+(:func:`flatten`); an override must name a key of the base config (the error names the
+campaign file, the line, the variant and the nearest valid key) and keep its type.
+"""
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from analysis.errors import CheckinError
+from analysis.yamlio import Field, YamlDoc, YamlError, check_fields, load_yaml, suggest
+
+_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+
+class CampaignError(CheckinError):
+    """A campaign file that is missing, malformed, or names parameters that do not exist."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a campaign: a variant at one seed, with its fully resolved parameters."""
+
+    campaign: str
+    mission_id: str
+    variant: str
+    seed: int
+    params: dict[str, Any]          # flat dotted keys -> values, overrides applied
+    overrides: dict[str, Any]       # just this variant's overrides
+
+    @property
+    def targeting(self) -> bool:
+        return bool(self.params["mission.targeting"])
+
+    @property
+    def run_id(self) -> str:
+        return f"{self.campaign}/{self.variant}/s{self.seed}"
+
+    def stem(self, several_seeds: bool) -> str:
+        """File stem: ``<variant>``, or ``<variant>_s<seed>`` when a variant has several seeds."""
+        return f"{self.variant}_s{self.seed}" if several_seeds else self.variant
+
+
+@dataclass(frozen=True)
+class Campaign:
+    path: Path
+    name: str
+    mission_id: str
+    seeds: int
+    base: dict[str, Any]                       # flat
+    variants: dict[str, dict[str, Any]]        # name -> flat overrides
+
+    def params(self, variant: str) -> dict[str, Any]:
+        return {**self.base, **self.variants[variant]}
+
+    def runs(self, *, seeds: int | None = None, variants: list[str] | None = None,
+             duration: float | None = None, rate: float | None = None) -> list[RunSpec]:
+        """The campaign's runs, variant by variant, seed by seed.
+
+        Raises:
+            CampaignError: an unknown variant name (nearest suggested) or a bad count.
+        """
+        n = self.seeds if seeds is None else seeds
+        if n < 1:
+            raise CampaignError(f"{self.path}: --seeds must be at least 1, got {n}")
+        chosen = list(self.variants) if not variants else list(variants)
+        for v in chosen:
+            if v not in self.variants:
+                raise CampaignError(f"{self.path}: no variant '{v}'{suggest(v, self.variants)}; "
+                                    f"variants: {', '.join(self.variants)}")
+        cli = {}
+        if duration is not None:
+            if not duration > 0:
+                raise CampaignError(f"{self.path}: --duration must be positive, got {duration}")
+            cli["mission.duration"] = float(duration)
+        if rate is not None:
+            if not rate > 0:
+                raise CampaignError(f"{self.path}: --rate must be positive, got {rate}")
+            cli["mission.rate"] = float(rate)
+        return [RunSpec(self.name, self.mission_id, v, s, {**self.params(v), **cli}, dict(self.variants[v]))
+                for v in chosen for s in range(n)]
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{"a": {"b": 1}}`` -> ``{"a.b": 1}`` (lists are values, not branches)."""
+    out: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping) and value:
+            out.update(flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def unflatten(flat: Mapping[str, Any]) -> dict[str, Any]:
+    """Inverse of :func:`flatten`."""
+    out: dict[str, Any] = {}
+    for key, value in flat.items():
+        node = out
+        *head, last = key.split(".")
+        for part in head:
+            node = node.setdefault(part, {})
+        node[last] = value
+    return out
+
+
+def to_yaml(flat: Mapping[str, Any]) -> str:
+    """The resolved parameters as a nested YAML document (the ``config.yaml`` attachment)."""
+    return yaml.safe_dump(unflatten(flat), sort_keys=False, default_flow_style=None)
+
+
+_TOP: dict[str, Field] = {
+    "campaign": Field(str, required=True, help="campaign name"),
+    "mission_id": Field(str, required=True, help="mission identifier written into each log"),
+    "description": Field(str),
+    "seeds": Field(int, default=1, check=lambda n: None if n >= 1 else "must be at least 1"),
+    "base": Field(dict, required=True, help="the base parameter tree"),
+    "variants": Field(dict, required=True, help="variant name -> dotted-key overrides"),
+}
+
+
+def _same_kind(base: Any, new: Any) -> bool:
+    if isinstance(base, bool) or isinstance(new, bool):
+        return isinstance(base, bool) and isinstance(new, bool)
+    if isinstance(base, (int, float)):
+        return isinstance(new, (int, float))
+    if isinstance(base, list):
+        return isinstance(new, list) and len(new) == len(base)
+    return isinstance(new, type(base))
+
+
+def load_campaign(path: str | os.PathLike) -> Campaign:
+    """Read and check a campaign file.
+
+    Raises:
+        CampaignError: the file is missing or invalid YAML, a required key is missing, a
+            variant name is not an identifier, an override names no key of the base config
+            (nearest valid key suggested) or changes a value's type.
+    """
+    path = Path(path)
+    try:
+        doc: YamlDoc = load_yaml(path)
+        top = check_fields(doc, (), doc.data, _TOP, what="a campaign")
+    except YamlError as err:
+        raise CampaignError(str(err)) from None
+    base = flatten(top["base"])
+    variants: dict[str, dict[str, Any]] = {}
+    for name, overrides in top["variants"].items():
+        where = ("variants", name)
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise CampaignError(str(doc.error(where, f"variant name {name!r} must be an identifier (letters, digits, _)")))
+        overrides = overrides or {}
+        if not isinstance(overrides, dict):
+            raise CampaignError(str(doc.error(where, "expected a mapping of dotted keys to values")))
+        flat = flatten(overrides)
+        for key, value in flat.items():
+            if key not in base:
+                raise CampaignError(str(doc.error(where, f"variant '{name}' overrides '{key}', which is not a key of "
+                                                         f"the base config{suggest(key, base)}")))
+            if not _same_kind(base[key], value):
+                raise CampaignError(str(doc.error(where, f"variant '{name}': '{key}' is {base[key]!r} in the base "
+                                                         f"config; {value!r} is not the same kind of value")))
+        variants[name] = flat
+    if not variants:
+        raise CampaignError(f"{path}: 'variants' is empty")
+    return Campaign(path=path, name=top["campaign"], mission_id=top["mission_id"], seeds=int(top["seeds"]),
+                    base=base, variants=variants)
