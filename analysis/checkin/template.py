@@ -232,9 +232,14 @@ def _finite(value: Any) -> str | None:
     return None if math.isfinite(value) else f"must be a finite number, got {value}"
 
 
+def _one_line(text: str) -> str:
+    """Control characters from the YAML (a name holding a newline) shown escaped: one line always."""
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
+
+
 def _fail(doc: YamlDoc, path: Path_, message: str) -> TemplateError:
-    """A :class:`TemplateError` in the ``file:line: key.path: message`` form."""
-    return TemplateError(str(doc.error(path, message)))
+    """A :class:`TemplateError` in the ``file:line: key.path: message`` form, on one line."""
+    return TemplateError(_one_line(str(doc.error(path, message))))
 
 
 def _fields(doc: YamlDoc, path: Path_, data: Any, fields: Mapping[str, Field], what: str = "") -> dict[str, Any]:
@@ -243,7 +248,7 @@ def _fields(doc: YamlDoc, path: Path_, data: Any, fields: Mapping[str, Field], w
     except TemplateError:
         raise
     except YamlError as err:
-        raise TemplateError(str(err)) from None
+        raise TemplateError(_one_line(str(err))) from None
 
 
 def _ref(doc: YamlDoc, path: Path_, name: Any, known: Mapping[str, Any] | tuple[str, ...], what: str) -> str:
@@ -683,11 +688,15 @@ def _gate(doc: YamlDoc, path: Path_, raw: Any, metrics: Mapping[str, Any]) -> Ga
 
 # --- entry points ----------------------------------------------------------------------
 
-def load_template(path: str | Path) -> Template:
+def load_template(path: str | Path, *, claims_file: str | Path | None = None) -> Template:
     """Read and validate a check-in template (and the claims file it names).
 
     Args:
         path: the template YAML.
+        claims_file: where the claims file the template names really is, overriding the
+            template's ``claims_file`` (for the copies in a check-in folder, where it is
+            ``claims.yaml`` whatever the template called it). Ignored when the template has
+            no ``claims_file``.
 
     Returns:
         The :class:`Template`; its ``claims`` are the inline ones or those of ``claims_file``
@@ -701,7 +710,7 @@ def load_template(path: str | Path) -> Template:
     try:
         doc = load_yaml(path)
     except YamlError as err:
-        raise TemplateError(str(err)) from None
+        raise TemplateError(_one_line(str(err))) from None
     top = _fields(doc, (), doc.data, _TOP, what="a check-in template")
     if top["version"] != TEMPLATE_VERSION:
         raise _fail(doc, ("version",), f"unsupported template version {top['version']}; this tool reads version {TEMPLATE_VERSION}")
@@ -715,7 +724,10 @@ def load_template(path: str | Path) -> Template:
     root, summary = _outputs(doc, top["outputs"], metrics)
     if top["claims"] is not None and top["claims_file"] is not None:
         raise _fail(doc, ("claims_file",), "give claims inline ('claims') or in a file ('claims_file'), not both")
-    claims_file = None if top["claims_file"] is None else path.parent / top["claims_file"]
+    if top["claims_file"] is None:
+        claims_file = None
+    else:
+        claims_file = Path(claims_file) if claims_file is not None else path.parent / top["claims_file"]
     template = Template(path=path, sha256=sha256_file(path), experiment=top["experiment"],
                         title=top["title"] or top["experiment"], runs=runs, alignment=alignment, signals=signals,
                         windows=windows, metrics=metrics, witnesses=witnesses, figures=figures, summary=summary,
@@ -724,7 +736,8 @@ def load_template(path: str | Path) -> Template:
         claims = parse_claims(doc, ("claims",), top["claims"], metrics, runs)
     elif claims_file is not None:
         if not claims_file.is_file():
-            raise _fail(doc, ("claims_file",), f"claims file {claims_file} not found (relative to the template's folder)")
+            hint = " (relative to the template's folder)" if claims_file.parent == path.parent else ""
+            raise _fail(doc, ("claims_file",), f"claims file {claims_file} not found{hint}")
         claims = load_claims(claims_file, template)
     else:
         claims = ()
@@ -750,7 +763,7 @@ def load_claims(path: str | Path, template: Template) -> tuple[ClaimSpec, ...]:
     try:
         doc = load_yaml(path)
     except YamlError as err:
-        raise TemplateError(str(err)) from None
+        raise TemplateError(_one_line(str(err))) from None
     if isinstance(doc.data, list):
         return parse_claims(doc, (), doc.data, template.metrics, template.runs)
     top = _fields(doc, (), doc.data, _CLAIMS_FILE, what="a claims file")

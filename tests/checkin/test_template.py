@@ -151,6 +151,13 @@ def test_claims_file_relative_to_the_template(tmp_path: Path) -> None:
     (claim,) = t.claims
     assert (claim.id, claim.incumbent, claim.regime, claim.line) == ("c1", "other", {"targeting": "off"}, 3)
     assert load_claims(tmp_path / "claims.yaml", t) == t.claims
+    # a check-in folder holds the copies as template.yaml + claims.yaml, whatever the names were
+    checkin = tmp_path / "checkin"
+    checkin.mkdir()
+    (checkin / "template.yaml").write_text(text.replace("claims_file: claims.yaml", "claims_file: ../c/mine.yaml"))
+    (checkin / "claims.yaml").write_bytes((tmp_path / "claims.yaml").read_bytes())
+    copy_ = load_template(checkin / "template.yaml", claims_file=checkin / "claims.yaml")
+    assert copy_.claims == t.claims and copy_.claims_file == checkin / "claims.yaml"
     # a bare list is a claims file too; its errors name that file
     bad = tmp_path / "bad_claims.yaml"
     bad.write_text("- id: c2\n  candidate: low_onset\n  regime: {targeting: on}\n"
