@@ -220,6 +220,10 @@ def _name_check(value: Any) -> str | None:
     return None if _NAME.match(str(value)) else f"'{value}' must match [A-Za-z0-9_-]+ (it names a folder)"
 
 
+def _printable(value: Any) -> str | None:
+    return None if str(value).isprintable() and str(value).strip() else f"'{_one_line(str(value))}' must be a non-empty name without control characters"
+
+
 def _positive(value: Any) -> str | None:
     return None if value > 0 and math.isfinite(value) else f"must be a positive number, got {value}"
 
@@ -311,7 +315,7 @@ _RUNS = {
 }
 
 _ALIGNMENT = {
-    "clock": Field(str, required=True, help="topic whose log times are the common time base"),
+    "clock": Field(str, required=True, check=_printable, help="topic whose log times are the common time base"),
     "method": Field(str, default="previous", choices=ALIGN_METHODS),
     "tolerance_s": Field(float, required=True, check=_non_negative,
                          help="a source sample further than this from the clock time gives NaN"),
@@ -320,8 +324,8 @@ _ALIGNMENT = {
 #: The source keys of a signal: exactly one per signal (``field`` goes with ``topic``).
 _SOURCES = ("topic", "diff", "norm", "versine", "column")
 _SIGNAL = {
-    "topic": Field(str),
-    "field": Field(str),
+    "topic": Field(str, check=_printable),
+    "field": Field(str, check=_printable),
     "diff": Field(list),
     "norm": Field(str),
     "versine": Field(str),
