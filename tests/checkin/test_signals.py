@@ -292,3 +292,24 @@ def test_shape_errors(tmp_path: Path) -> None:
 def test_signals_is_plain_data() -> None:
     sig = Signals(t_ns=np.array([0, 1]), t_s=np.array([0.0, 1e-9]))
     assert sig.values == {} and sig.n_unaligned == {}
+
+
+@given(st.lists(st.sampled_from([0.0, 1.0, 2.0, np.nan]), min_size=1, max_size=40),
+       st.one_of(st.none(), st.floats(-0.1, 0.5)), st.one_of(st.none(), st.floats(0.0, 0.5)),
+       st.sampled_from([None, 1.0, 0.0]))
+@settings(max_examples=60, deadline=None)
+def test_window_mask_is_the_intersection(phase: list[float], start: float | None, end: float | None,
+                                         equals: float | None) -> None:
+    n = len(phase)
+    sig = Signals(t_ns=np.arange(n) * 10 * MS, t_s=np.arange(n) * 0.01, values={"phase": np.array(phase)})
+    window = WindowSpec("w", signal="phase", equals=equals, start_s=start, end_s=end)
+    expected = [
+        (p == equals if equals is not None else (p == p and p != 0))
+        and (start is None or t >= start) and (end is None or t < end)
+        for p, t in zip(phase, sig.t_s)
+    ]
+    if not any(expected):
+        with pytest.raises(SignalError, match="window 'w' is empty"):
+            window_mask(sig, window, source="x.mcap")
+    else:
+        assert window_mask(sig, window, source="x.mcap").tolist() == expected
