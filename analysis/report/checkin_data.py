@@ -8,7 +8,7 @@ of a metric for a variant" is defined, so the report, the wiki blocks and the wi
 never disagree about a number.
 
 A variant with several runs (seeds) has one value per run; its headline value is the mean
-over the runs whose record has ``status == "ok"`` and a finite value.
+over the runs whose record has a finite value (see :func:`usable`).
 """
 from __future__ import annotations
 
@@ -150,7 +150,7 @@ class Checkin:
         ]
 
     def values(self, variant: str, metric: str, runs: Iterable[str] | None = None) -> list[float]:
-        """Finite values of records with status ok, one per run, in record order."""
+        """Finite values of the records (see :func:`usable`), one per run, in record order."""
         return [float(r["value"]) for r in self.records(variant, metric, runs) if usable(r)]
 
     def mean(self, variant: str, metric: str, runs: Iterable[str] | None = None) -> float | None:
@@ -160,10 +160,13 @@ class Checkin:
 
 
 def usable(record: Mapping[str, Any]) -> bool:
-    """A metric record whose value can be used: status ok (or absent) and finite."""
+    """A metric record whose value can be used: a finite number.
+
+    A record whose ``status`` is not ``ok`` but still has a value (e.g. "3 non-finite
+    samples") is usable for the numbers; the adjudicator's evidence lens flags its status.
+    """
     value = record.get("value")
-    status = record.get("status", "ok")
-    if status not in (None, "ok") or value is None or isinstance(value, bool):
+    if value is None or isinstance(value, bool):
         return False
     try:
         return math.isfinite(float(value))

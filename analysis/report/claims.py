@@ -19,7 +19,8 @@ claim is looked at through four lenses, each reported with its reasons:
   run decides). Absolute gates compare with ``value``; relative gates with ``relative`` x the
   incumbent's mean.
 - **evidence**: every involved run is ``ok`` (no damaged or failed log), every involved metric
-  record has ``n >= evidence.min_samples`` and a value, the logged witnesses agree with the
+  record has ``n >= evidence.min_samples``, a value and status ``ok`` (no non-finite
+  samples), the logged witnesses agree with the
   Pinocchio recomputation (``witness_check.flagged`` false), and no improvement CI straddles
   zero.
 
@@ -38,11 +39,15 @@ check-in folder for the report and the placer.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import hashlib
 import json
 import math
 import operator
-from collections.abc import Callable, Sequence
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -54,6 +59,7 @@ from analysis.fsutil import append_locked, atomic_write_text
 from analysis.provenance import REPO_ROOT, now_iso, stamp
 from analysis.report.checkin_data import Checkin, load_checkin, normalise_regime_value
 from analysis.report.render import md_environment, render
+from analysis.yamlio import load_yaml
 
 RULE = (
     "any failed gate or a claimed improvement that is not there -> REJECT; otherwise a regime "
@@ -140,7 +146,8 @@ def claim_specs(checkin: Checkin, claims_file: Path | None = None) -> list[Any]:
     """The claims to adjudicate: ``claims_file`` if given, else the check-in's template's.
 
     Uses ``analysis.checkin.template`` (``load_template``/``load_claims``) when it is
-    importable; until then a minimal private reader of the ``claims:`` list.
+    importable; until then a minimal private reader of the ``claims:`` list. A template
+    that names a ``claims_file`` is read with the check-in's copy of it (``claims.yaml``).
 
     Raises:
         ClaimsError: (or the template loader's error) when the claims cannot be read.
@@ -152,10 +159,41 @@ def claim_specs(checkin: Checkin, claims_file: Path | None = None) -> list[Any]:
         from analysis.report import _claims_fallback as fallback
 
         return fallback.read_claims(claims_file or template_path, checkin.path)
-    template = load_template(template_path)
+    with _template_with_its_claims(checkin) as path:
+        template = load_template(path)
     if claims_file is not None:
         return list(load_claims(claims_file, template))
     return list(template.claims)
+
+
+@contextlib.contextmanager
+def _template_with_its_claims(checkin: Checkin) -> Iterator[Path]:
+    """The check-in's template.yaml, beside its claims file when it names one.
+
+    The check-in keeps the claims file as ``claims.yaml``, while the template names it by
+    its original relative path; the two are laid out in a temp folder so the loader
+    resolves the name to the copy.
+    """
+    template_path = checkin.path / "template.yaml"
+    copy = checkin.path / "claims.yaml"
+    try:
+        named = load_yaml(template_path).data.get("claims_file")
+    except (CheckinError, AttributeError):
+        named = None  # let load_template report the problem
+    if not isinstance(named, str) or Path(named).is_absolute() or not copy.is_file():
+        yield template_path
+        return
+    with tempfile.TemporaryDirectory(prefix="breve-claims-") as tmp:
+        rel = Path(named)
+        base = Path(tmp).joinpath(*(["t"] * rel.parts.count("..")))
+        target = Path(os.path.normpath(base / rel))
+        if Path(tmp) not in target.parents:
+            raise ClaimsError(f"{template_path}: claims_file '{named}' cannot be laid out beside the template")
+        base.mkdir(parents=True, exist_ok=True)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(template_path, base / "template.yaml")
+        shutil.copyfile(copy, target)
+        yield base / "template.yaml"
 
 
 # --- adjudication ---------------------------------------------------------------------
@@ -335,8 +373,10 @@ def _lens_evidence(ctx: _Context) -> Lens:
         for metric in dict.fromkeys(metrics):
             for rec in ctx.checkin.records(variant, metric, runs):
                 n = rec.get("n")
-                if rec.get("status", "ok") != "ok" or rec.get("value") is None:
+                if rec.get("value") is None:
                     reasons.append(f"{metric} of run {rec['run']} has no value ({rec.get('status')})")
+                elif rec.get("status", "ok") != "ok":
+                    reasons.append(f"{metric} of run {rec['run']}: {rec.get('status')}")
                 elif n is not None and int(n) < min_samples:
                     reasons.append(f"{metric} of run {rec['run']}: {n} samples < min_samples {min_samples}")
     reasons += [i.reason for i in ctx.improvements if i.status == "uncertain"]
@@ -348,9 +388,19 @@ def _lens_evidence(ctx: _Context) -> Lens:
 
 
 def _wc_text(wc: dict[str, Any]) -> str:
-    devs = ", ".join(f"{k} {v:.3g}" for k, v in wc.items() if k.startswith("max_dev") and isinstance(v, (int, float)))
+    """What the witness check flagged: its own messages, else the max deviations and tolerances."""
+    flagged = wc.get("flagged")
+    if isinstance(flagged, list) and flagged:
+        return ", ".join(map(str, flagged))
+    devs = wc.get("max_dev") if isinstance(wc.get("max_dev"), dict) else {
+        k.removeprefix("max_dev_"): v for k, v in wc.items() if k.startswith("max_dev_")}
+    text = ", ".join(f"{k} max deviation {v:.3g}" for k, v in devs.items() if isinstance(v, (int, float)))
     tol = wc.get("tolerance")
-    return f"{devs}; tolerance {tol:.3g}" if isinstance(tol, (int, float)) else devs
+    if isinstance(tol, dict):
+        tol = ", ".join(f"{k} {v:.3g}" for k, v in tol.items())
+    elif isinstance(tol, (int, float)):
+        tol = f"{tol:.3g}"
+    return f"{text}; tolerance {tol}" if tol else text
 
 
 #: the lenses, in report order

@@ -200,3 +200,12 @@ def test_decide_rule_order() -> None:
     assert claims_mod.decide([L("a", "fail", ("x",)), L("b", "inconclusive", ("y",))]) == (REJECT, ("x",))
     assert claims_mod.decide([L("a", "pass", ("x",)), L("b", "inconclusive", ("y",))]) == (INCONCLUSIVE, ("y",))
     assert claims_mod.decide([L("a", "pass", ("x",))])[0] == ACCEPT
+
+
+def test_template_naming_a_claims_file_uses_the_checkins_copy(make_checkin) -> None:
+    from .conftest import CLAIMS_YAML
+
+    folder = make_checkin(claims="claims_file: ../claims/nightly.yaml\n")
+    (folder / "claims.yaml").write_text(CLAIMS_YAML)
+    verdicts = _by_id(adjudicate(folder))
+    assert verdicts["low_onset_beats_incumbent"].verdict == REJECT and len(verdicts) == 4

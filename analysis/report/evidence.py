@@ -1,0 +1,199 @@
+"""Evidence blocks in wiki pages: the marker syntax, parsing, rendering (see wiki/README.md).
+
+A page asks for evidence with a marker pair on lines of their own::
+
+    <!-- evidence:begin id=onset figures=s_min_J,reach metrics=pe_p99,coverage variants=incumbent,low_onset claims=low_onset_beats_incumbent experiment=demo_inspection -->
+    (generated; rewritten by `checkin place`)
+    <!-- evidence:end -->
+
+Attributes are ``key=value`` pairs separated by spaces; list values are comma-separated.
+``id`` is required and unique within the page; ``figures``, ``metrics``, ``variants``,
+``claims`` and ``experiment`` are optional (``variants`` defaults to every variant of the
+check-in, the incumbent first; ``experiment`` restricts the block to check-ins of that
+experiment). Markers inside fenced code blocks are documentation, not blocks.
+
+The generated body ends with a machine-readable provenance comment
+(``<!-- evidence:provenance checkin=... -->``) that names the check-in it was placed from;
+the wiki check reads it back.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from analysis.errors import CheckinError
+from analysis.report.checkin_data import SAFE_NAME_RE, Checkin
+from analysis.report.render import fmt_number, md_environment, render
+
+BEGIN_RE = re.compile(r"^\s*<!--\s*evidence:begin\b(?P<attrs>.*?)-->\s*$")
+END_RE = re.compile(r"^\s*<!--\s*evidence:end\s*-->\s*$")
+PROVENANCE_RE = re.compile(r"<!--\s*evidence:provenance\b(?P<attrs>.*?)-->")
+FENCE_RE = re.compile(r"^\s*(```|~~~)")
+ATTR_RE = re.compile(r"(?P<key>[A-Za-z_]+)=(?P<value>\S*)")
+KEYS = ("id", "figures", "metrics", "variants", "claims", "experiment")
+LIST_KEYS = ("figures", "metrics", "variants", "claims")
+
+
+class EvidenceError(CheckinError):
+    """A wiki page whose evidence markers are malformed or ask for something unsafe."""
+
+
+@dataclass(frozen=True)
+class Block:
+    """One evidence block of a page; lines are 1-based, ``begin``/``end`` are the markers."""
+
+    page: Path
+    begin: int
+    end: int
+    id: str
+    figures: tuple[str, ...]
+    metrics: tuple[str, ...]
+    variants: tuple[str, ...]
+    claims: tuple[str, ...]
+    experiment: str | None
+    body: str
+
+    @property
+    def where(self) -> str:
+        return f"{self.page}:{self.begin}"
+
+    @property
+    def provenance(self) -> dict[str, str] | None:
+        m = PROVENANCE_RE.search(self.body)
+        return parse_attrs(m.group("attrs")) if m else None
+
+
+def parse_attrs(text: str) -> dict[str, str]:
+    return {m.group("key"): m.group("value") for m in ATTR_RE.finditer(text)}
+
+
+def check_name(name: str, where: str, what: str) -> str:
+    """A name that becomes part of a file name: no ``/``, no ``..``, a plain word.
+
+    Raises:
+        EvidenceError: the name could leave the folder or is not a plain file name.
+    """
+    if "/" in name or "\\" in name or ".." in name or not SAFE_NAME_RE.match(name):
+        raise EvidenceError(f"{where}: {what} '{name}' is not a plain name (no '/', no '..'); refusing it")
+    return name
+
+
+def parse_page(page: Path, text: str) -> list[Block]:
+    """The evidence blocks of one page.
+
+    Raises:
+        EvidenceError: an unknown attribute, a missing or duplicate id, a begin without an
+            end, an end without a begin, an unsafe figure name.
+    """
+    blocks: list[Block] = []
+    open_at: tuple[int, dict[str, str]] | None = None
+    body: list[str] = []
+    in_fence = False
+    ids: set[str] = set()
+    for n, line in enumerate(text.splitlines(), start=1):
+        if open_at is None and FENCE_RE.match(line):
+            in_fence = not in_fence
+            continue
+        if in_fence:
+            continue
+        if (m := BEGIN_RE.match(line)):
+            if open_at is not None:
+                raise EvidenceError(f"{page}:{n}: evidence:begin inside the block opened at line {open_at[0]}")
+            attrs = parse_attrs(m.group("attrs"))
+            unknown = [k for k in attrs if k not in KEYS]
+            if unknown:
+                raise EvidenceError(f"{page}:{n}: unknown evidence attribute(s) {', '.join(unknown)}; valid: {', '.join(KEYS)}")
+            if not attrs.get("id"):
+                raise EvidenceError(f"{page}:{n}: evidence:begin needs id=...")
+            if attrs["id"] in ids:
+                raise EvidenceError(f"{page}:{n}: evidence id '{attrs['id']}' is used twice on this page")
+            ids.add(attrs["id"])
+            open_at, body = (n, attrs), []
+        elif END_RE.match(line):
+            if open_at is None:
+                raise EvidenceError(f"{page}:{n}: evidence:end without evidence:begin")
+            begin, attrs = open_at
+            lists = {k: tuple(x for x in attrs.get(k, "").split(",") if x) for k in LIST_KEYS}
+            where = f"{page}:{begin}"
+            for fig in lists["figures"]:
+                check_name(fig, where, "figure")
+            blocks.append(Block(page=page, begin=begin, end=n, id=attrs["id"], experiment=attrs.get("experiment"),
+                                body="\n".join(body), **lists))
+            open_at = None
+        elif open_at is not None:
+            body.append(line)
+    if open_at is not None:
+        raise EvidenceError(f"{page}:{open_at[0]}: evidence:begin without evidence:end")
+    return blocks
+
+
+def replace_bodies(text: str, bodies: dict[int, str]) -> str:
+    """``text`` with the body of each block (keyed by its begin line) replaced."""
+    lines = text.splitlines(keepends=True)
+    out: list[str] = []
+    skipping = False
+    for n, line in enumerate(lines, start=1):
+        if skipping:
+            if END_RE.match(line):
+                skipping = False
+                out.append(line)
+            continue
+        out.append(line)
+        if n in bodies:
+            if not line.endswith("\n"):
+                out[-1] = line + "\n"
+            out.append(bodies[n].rstrip("\n") + "\n")
+            skipping = True
+    return "".join(out)
+
+
+# --- content ---------------------------------------------------------------------------
+
+def asset_name(experiment: str, figure: str) -> str:
+    """The stable asset file name of a figure: ``<experiment>--<figure>.png``."""
+    exp = re.sub(r"[^A-Za-z0-9_.+-]", "_", experiment).strip(".") or "experiment"
+    return f"{exp}--{figure}.png"
+
+
+def block_variants(checkin: Checkin, block: Block) -> list[str]:
+    return list(block.variants) if block.variants else checkin.variants
+
+
+def expected_cells(checkin: Checkin, block: Block) -> list[tuple[str, list[str]]]:
+    """The table the block shows: per metric, the formatted value per variant."""
+    variants = block_variants(checkin, block)
+    return [(m, [fmt_number(checkin.mean(v, m)) for v in variants]) for m in block.metrics]
+
+
+def provenance(checkin: Checkin, checkin_ref: str) -> dict[str, Any]:
+    """Where a block's or asset's content came from (no current time: placement is repeatable)."""
+    m = checkin.manifest
+    return {
+        "checkin": checkin_ref, "checkin_id": checkin.checkin_id, "experiment": checkin.experiment,
+        "date": checkin.day_dir.name, "finished": str(m.get("finished") or ""),
+        "template": {"path": m["template"].get("path"), "sha256": m["template"].get("sha256")},
+        "logs": [{"run": x.get("run"), "variant": x.get("variant"), "sha256": x.get("sha256")} for x in m.get("logs", [])],
+        "git_commit": m.get("git_commit"), "tool_version": m.get("tool_version"),
+    }
+
+
+def render_body(checkin: Checkin, block: Block, *, assets_rel: str, prov: dict[str, Any],
+                verdicts: dict[str, dict[str, Any]]) -> str:
+    """The generated Markdown between the markers of ``block``."""
+    variants = block_variants(checkin, block)
+    figures = [{"name": f, "src": f"{assets_rel}/{asset_name(checkin.experiment, f)}"} for f in block.figures]
+    rows = [{"metric": m, "unit": checkin.unit(m), "cells": cells} for m, cells in expected_cells(checkin, block)]
+    several = [v for v in variants if len(checkin.runs_of(v)) > 1]
+    return render(md_environment(), "evidence_block.md.j2", block=block, figures=figures, rows=rows,
+                  variants=variants, several=several, claims=[verdicts[c] for c in block.claims], prov=prov)
+
+
+TABLE_ROW_RE = re.compile(r"^\|(.*)\|\s*$")
+
+
+def table_cells(body: str) -> list[list[str]]:
+    """The data rows of the first Markdown table in ``body`` (header and rule dropped)."""
+    rows = [[c.strip() for c in m.group(1).split("|")] for line in body.splitlines() if (m := TABLE_ROW_RE.match(line))]
+    return [r for r in rows[2:]] if len(rows) >= 2 else []

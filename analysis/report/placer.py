@@ -1,0 +1,184 @@
+"""Placing a check-in's evidence in the wiki: figures, numbers, verdicts, provenance.
+
+:func:`place` reads a check-in folder and the wiki's pages, and for every evidence block
+(syntax: :mod:`analysis.report.evidence`, documented in wiki/README.md) that applies to
+the check-in's experiment:
+
+- copies each named figure's PNG to ``wiki/assets/<experiment>--<figure>.png`` (a stable
+  name, so pages keep their links across nights) with a provenance sidecar
+  ``<asset>.json`` (check-in id and path, template, date, input hashes, git commit);
+- rewrites the block's body: the figures, a table of the named metrics per variant taken
+  from metrics.json (never retyped), the named claims' verdicts from verdicts.json, and a
+  provenance line.
+
+Nothing outside the block markers changes, and nothing in the output depends on the clock:
+a second placement of the same check-in writes no byte. Every target path is resolved and
+must stay inside the wiki folder (a symlink that leaves it, or a name with ``/`` or ``..``,
+is refused before anything is written). The wiki is locked (``wiki/assets/.lock``) while
+placing.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import urllib.parse
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from analysis.errors import CheckinError
+from analysis.fsutil import atomic_write_bytes, file_lock
+from analysis.provenance import REPO_ROOT, sha256_bytes
+from analysis.report.checkin_data import Checkin, load_checkin
+from analysis.report.claims import display_path
+from analysis.report.evidence import (
+    Block, asset_name, check_name, parse_page, provenance, render_body, replace_bodies,
+)
+
+#: The repository's wiki.
+DEFAULT_WIKI = REPO_ROOT / "wiki"
+LOCK_NAME = ".lock"
+
+
+class PlaceError(CheckinError):
+    """Evidence that cannot be placed: a missing figure or verdict, an unsafe path."""
+
+
+@dataclass
+class PlaceResult:
+    changed: list[Path] = field(default_factory=list)   # files whose bytes changed
+    assets: list[Path] = field(default_factory=list)    # every asset the blocks use
+    blocks: list[str] = field(default_factory=list)     # "page#id" placed
+
+
+def _inside(root: Path, target: Path, what: str) -> Path:
+    """``target`` resolved (through any symlink) and required to stay inside ``root``."""
+    resolved = target.resolve()
+    if resolved != root and root not in resolved.parents:
+        how = "is a symlink that leaves" if target.is_symlink() or target.parent.is_symlink() else "is outside"
+        raise PlaceError(f"{target}: {what} {how} the wiki {root}; refusing to write there")
+    return resolved
+
+
+def wiki_pages(wiki: Path) -> list[Path]:
+    """Markdown pages of the wiki (not under assets/), sorted; each must stay inside it."""
+    root = wiki.resolve()
+    pages = []
+    for page in sorted(wiki.rglob("*.md")):
+        rel = page.relative_to(wiki)
+        if rel.parts[0] == "assets":
+            continue
+        _inside(root, page, "page")
+        pages.append(page)
+    return pages
+
+
+def checkin_ref(checkin: Checkin) -> str:
+    """How blocks name their check-in: repository-relative when inside it, else absolute."""
+    return display_path(checkin.path)
+
+
+def resolve_checkin_ref(ref: str) -> Path:
+    """The folder a block's ``checkin=`` names (see :func:`checkin_ref`)."""
+    p = Path(urllib.parse.unquote(ref))
+    return p if p.is_absolute() else REPO_ROOT / p
+
+
+def _verdicts(checkin: Checkin) -> dict[str, dict[str, Any]]:
+    return {str(v["claim_id"]): v for v in (checkin.verdicts or [])}
+
+
+def _plan_block(checkin: Checkin, block: Block, wiki: Path, prov: dict[str, Any],
+                verdicts: dict[str, dict[str, Any]], assets: dict[Path, tuple[bytes, Path]]) -> str:
+    for fig in block.figures:
+        f = checkin.figure(fig)
+        if f is None or f.png is None:
+            have = ", ".join(x.name for x in checkin.figures) or "none"
+            raise PlaceError(f"{block.where}: figure '{fig}' is not in check-in {checkin.path} (it has: {have})")
+        target = wiki / "assets" / check_name(asset_name(checkin.experiment, fig), block.where, "asset")
+        assets[target] = (f.png.read_bytes(), f.png)
+    missing = [m for m in block.metrics if m not in checkin.metric_names]
+    if missing:
+        raise PlaceError(f"{block.where}: metric(s) {', '.join(missing)} not in {checkin.path / 'metrics.json'}")
+    unknown = [v for v in block.variants if v not in checkin.variants]
+    if unknown:
+        raise PlaceError(f"{block.where}: variant(s) {', '.join(unknown)} not in check-in {checkin.path}")
+    if block.claims and checkin.verdicts is None:
+        raise PlaceError(f"{block.where}: asks for claim verdicts but {checkin.path / 'verdicts.json'} is missing; run `checkin adjudicate` first")
+    absent = [c for c in block.claims if c not in verdicts]
+    if absent:
+        raise PlaceError(f"{block.where}: claim(s) {', '.join(absent)} not adjudicated in {checkin.path / 'verdicts.json'}")
+    assets_rel = os.path.relpath(wiki / "assets", block.page.parent).replace(os.sep, "/")
+    return render_body(checkin, block, assets_rel=assets_rel, prov=prov, verdicts=verdicts)
+
+
+def _sidecar(asset: Path, data: bytes, prov: dict[str, Any], figure_png: str) -> bytes:
+    doc = {"asset": asset.name, "sha256": sha256_bytes(data), "source": figure_png, **prov}
+    return (json.dumps(doc, indent=1, sort_keys=True) + "\n").encode()
+
+
+def place(checkin_dir: Path, *, wiki_dir: Path | None = None) -> PlaceResult:
+    """Place a check-in's evidence in the wiki (see the module docstring).
+
+    Args:
+        checkin_dir: the folder holding the check-in's manifest.json.
+        wiki_dir: the wiki (default: the repository's ``wiki/``).
+
+    Returns:
+        :class:`PlaceResult`: the files whose bytes changed, the assets used, the blocks placed.
+
+    Raises:
+        PlaceError / EvidenceError / CheckinDataError: a block asks for something the
+            check-in lacks, a malformed marker, or a path that would leave the wiki;
+            raised before anything is written.
+    """
+    checkin = load_checkin(checkin_dir)
+    wiki = Path(wiki_dir) if wiki_dir is not None else DEFAULT_WIKI
+    if not wiki.is_dir():
+        raise PlaceError(f"{wiki}: wiki folder not found")
+    root = wiki.resolve()
+    assets_dir = wiki / "assets"
+    _inside(root, assets_dir, "assets folder")
+    assets_dir.mkdir(exist_ok=True)
+    ref = checkin_ref(checkin)
+    prov = provenance(checkin, ref)
+    prov_block = {**prov, "checkin_quoted": urllib.parse.quote(ref, safe="/._-+")}
+    verdicts = _verdicts(checkin)
+    result = PlaceResult()
+    with file_lock(assets_dir / LOCK_NAME):
+        writes: dict[Path, bytes] = {}
+        assets: dict[Path, tuple[bytes, Path]] = {}
+        for page in wiki_pages(wiki):
+            text = page.read_text(encoding="utf-8")
+            blocks = parse_page(page, text)
+            bodies = {}
+            for block in blocks:
+                if block.experiment and block.experiment != checkin.experiment:
+                    continue
+                bodies[block.begin] = _plan_block(checkin, block, wiki, prov_block, verdicts, assets)
+                result.blocks.append(f"{page.relative_to(wiki)}#{block.id}")
+            if bodies:
+                new = replace_bodies(text, bodies).encode("utf-8")
+                writes[page] = new
+        for asset, (data, source) in assets.items():
+            writes[asset] = data
+            writes[asset.with_name(asset.name + ".json")] = _sidecar(asset, data, prov, display_path(source))
+            result.assets.append(asset)
+        for target in writes:  # every target checked before the first byte is written
+            _inside(root, target, "target")
+        for target, data in writes.items():
+            if target.is_file() and not target.is_symlink() and target.read_bytes() == data:
+                continue
+            atomic_write_bytes(target, data)
+            result.changed.append(target)
+    return result
+
+
+def main(args: argparse.Namespace) -> int:
+    """``checkin place CHECKIN_DIR [--wiki DIR]``."""
+    res = place(Path(args.checkin_dir), wiki_dir=Path(args.wiki) if args.wiki else None)
+    print(f"placed {len(res.blocks)} evidence block(s), {len(res.assets)} asset(s); {len(res.changed)} file(s) changed")
+    for p in res.changed:
+        print(f"  {p}")
+    return 0

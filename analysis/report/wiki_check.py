@@ -1,0 +1,203 @@
+"""Checking the wiki's evidence against the check-ins it came from.
+
+:func:`check_wiki` lists every :class:`Problem` (empty = OK):
+
+- ``broken-link``: a relative link or image in a page whose target does not exist
+  (an asset that was never placed or was deleted);
+- ``unplaced``: an evidence block that was never filled (no provenance line);
+- ``missing-checkin``: the check-in a block names cannot be read;
+- ``stale-number``: a number in a block's table differs from the check-in's metrics (the one
+  the block names, or ``checkin_dir`` when given), or the table's shape differs from what
+  the block asks for;
+- ``stale-block``: a block placed from an older check-in than the newest one of the same
+  experiment found beside it (``<logs>/logs_*/<experiment>/run/checkin_*/``), or from a
+  check-in other than ``checkin_dir``;
+- ``orphan-asset``: a file in ``wiki/assets/`` that no page links; ``orphan-sidecar``: a
+  provenance sidecar without its asset; ``no-provenance``: an asset without a sidecar;
+  ``asset-modified``: an asset whose bytes differ from the sha256 its sidecar records.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import urllib.parse
+from dataclasses import dataclass
+from pathlib import Path
+
+from analysis.errors import CheckinError
+from analysis.provenance import sha256_file
+from analysis.report.checkin_data import Checkin, load_checkin
+from analysis.report.evidence import Block, block_variants, expected_cells, parse_page, table_cells
+from analysis.report.placer import DEFAULT_WIKI, LOCK_NAME, resolve_checkin_ref, wiki_pages
+
+LINK_RE = re.compile(r"!?\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
+
+
+class WikiCheckError(CheckinError):
+    """The wiki folder itself cannot be checked (missing, unreadable)."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    kind: str
+    path: Path
+    line: int | None
+    message: str
+
+    def __str__(self) -> str:
+        where = f"{self.path}:{self.line}" if self.line else str(self.path)
+        return f"{where}: {self.kind}: {self.message}"
+
+
+def _links(text: str) -> list[tuple[int, str]]:
+    out = []
+    in_fence = False
+    for n, line in enumerate(text.splitlines(), start=1):
+        if line.lstrip().startswith(("```", "~~~")):
+            in_fence = not in_fence
+            continue
+        if in_fence:
+            continue
+        for m in LINK_RE.finditer(line):
+            out.append((n, m.group(1)))
+    return out
+
+
+def _is_local(target: str) -> bool:
+    return not re.match(r"^[a-zA-Z][a-zA-Z0-9+.-]*:", target) and not target.startswith(("#", "//"))
+
+
+def _newest_sibling(checkin: Checkin) -> Path | None:
+    """The most recently finished check-in of the same experiment under the same logs root."""
+    path = checkin.path.resolve()
+    if len(path.parents) < 4:
+        return None
+    logs_root = path.parents[3]
+    best: tuple[str, Path] | None = None
+    for manifest in logs_root.glob(f"logs_*/{path.parents[1].name}/run/checkin_*/manifest.json"):
+        try:
+            m = json.loads(manifest.read_text())
+        except (OSError, ValueError):
+            continue
+        if m.get("experiment") != checkin.experiment:
+            continue
+        key = (str(m.get("finished") or ""), manifest.parent)
+        if best is None or key[0] > best[0]:
+            best = key
+    return best[1] if best else None
+
+
+def _check_block(block: Block, fixed: Checkin | None, cache: dict[Path, Checkin | str]) -> list[Problem]:
+    prov = block.provenance
+    if prov is None or "checkin" not in prov:
+        return [Problem("unplaced", block.page, block.begin, f"evidence block '{block.id}' was never placed (run `checkin place`)")]
+    named = resolve_checkin_ref(prov["checkin"])
+    problems: list[Problem] = []
+    if fixed is not None:
+        checkin = fixed
+        if named.resolve() != fixed.path.resolve():
+            problems.append(Problem("stale-block", block.page, block.begin,
+                                    f"block '{block.id}' was placed from {named}, not from {fixed.path}"))
+    else:
+        key = named.resolve()
+        if key not in cache:
+            try:
+                cache[key] = load_checkin(named, verify_figures=False)
+            except CheckinError as err:
+                cache[key] = str(err)
+        loaded = cache[key]
+        if isinstance(loaded, str):
+            return [Problem("missing-checkin", block.page, block.begin, f"block '{block.id}': {loaded}")]
+        checkin = loaded
+        newest = _newest_sibling(checkin)
+        if newest is not None and newest.resolve() != checkin.path.resolve():
+            problems.append(Problem("stale-block", block.page, block.begin,
+                                    f"block '{block.id}' was placed from {checkin.checkin_id} ({checkin.path}); "
+                                    f"a newer check-in exists: {newest}"))
+    want = expected_cells(checkin, block)
+    have = table_cells(block.body)
+    if len(have) != len(want):
+        problems.append(Problem("stale-number", block.page, block.begin,
+                                f"block '{block.id}': table has {len(have)} metric row(s), expected {len(want)}"))
+        return problems
+    variants = block_variants(checkin, block)
+    for (metric, cells), row in zip(want, have):
+        if row[0].strip("`") != metric or len(row) != len(cells) + 2:
+            problems.append(Problem("stale-number", block.page, block.begin,
+                                    f"block '{block.id}': row {row[0]} does not match metric {metric} x {len(cells)} variant(s)"))
+            continue
+        for variant, expected, shown in zip(variants, cells, row[2:]):
+            if shown != expected:
+                problems.append(Problem("stale-number", block.page, block.begin,
+                                        f"block '{block.id}': {metric} of {variant} reads {shown}, "
+                                        f"the check-in {checkin.checkin_id} says {expected}"))
+    return problems
+
+
+def check_wiki(wiki_dir: Path | None = None, *, checkin_dir: Path | None = None) -> list[Problem]:
+    """Every problem of the wiki's evidence (see the module docstring); empty means OK.
+
+    Raises:
+        WikiCheckError: the wiki folder does not exist.
+        CheckinError: ``checkin_dir`` is given and cannot be read; a page's markers are
+            malformed (EvidenceError).
+    """
+    wiki = Path(wiki_dir) if wiki_dir is not None else DEFAULT_WIKI
+    if not wiki.is_dir():
+        raise WikiCheckError(f"{wiki}: wiki folder not found")
+    fixed = load_checkin(checkin_dir, verify_figures=False) if checkin_dir is not None else None
+    assets = wiki / "assets"
+    problems: list[Problem] = []
+    linked: set[Path] = set()
+    cache: dict[Path, Checkin | str] = {}
+    for page in wiki_pages(wiki):
+        text = page.read_text(encoding="utf-8")
+        for line, target in _links(text):
+            if not _is_local(target):
+                continue
+            rel = urllib.parse.unquote(target.split("#", 1)[0])
+            if not rel:
+                continue
+            resolved = (page.parent / rel).resolve()
+            linked.add(resolved)
+            if not resolved.exists():
+                problems.append(Problem("broken-link", page, line, f"link target {target} does not exist"))
+        for block in parse_page(page, text):
+            problems += _check_block(block, fixed, cache)
+    if assets.is_dir():
+        for f in sorted(assets.iterdir()):
+            if f.name == LOCK_NAME or f.name.startswith(".") or f.name == "README.md" or f.is_dir():
+                continue
+            if f.name.endswith(".json"):
+                if not f.with_name(f.name.removesuffix(".json")).exists():
+                    problems.append(Problem("orphan-sidecar", f, None, "provenance sidecar without its asset"))
+                continue
+            if f.resolve() not in linked:
+                problems.append(Problem("orphan-asset", f, None, "no wiki page links this asset"))
+            sidecar = f.with_name(f.name + ".json")
+            if not sidecar.exists():
+                problems.append(Problem("no-provenance", f, None, f"no provenance sidecar {sidecar.name}"))
+                continue
+            try:
+                recorded = json.loads(sidecar.read_text()).get("sha256")
+            except (OSError, ValueError, AttributeError):
+                problems.append(Problem("no-provenance", sidecar, None, "sidecar is not a JSON object"))
+                continue
+            if recorded != sha256_file(f):
+                problems.append(Problem("asset-modified", f, None, "bytes differ from the sha256 its sidecar records"))
+    return problems
+
+
+def main(args: argparse.Namespace) -> int:
+    """``checkin wiki-check [--wiki DIR] [--checkin CHECKIN_DIR]``: exit 1 on any problem."""
+    problems = check_wiki(Path(args.wiki) if args.wiki else None,
+                          checkin_dir=Path(args.checkin) if args.checkin else None)
+    for p in problems:
+        print(p)
+    if problems:
+        print(f"wiki-check: {len(problems)} problem(s)", file=sys.stderr)
+        return 1
+    print("wiki-check: OK")
+    return 0
