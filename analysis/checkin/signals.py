@@ -36,6 +36,8 @@ if TYPE_CHECKING:
 
 #: (topic, fields) -> arrays with "log_time_ns" and one key per field: ``Log.arrays``.
 Fetch = Callable[[str, list[str]], dict[str, np.ndarray]]
+#: (topics, {topic: fields}) -> {topic: arrays}, several topics in one pass: ``Log.read``.
+ReadMany = Callable[[list[str], dict[str, list[str]]], dict[str, dict[str, np.ndarray]]]
 TIME_KEY = "log_time_ns"
 
 
@@ -246,30 +248,58 @@ def _fields_per_topic(template: Template) -> dict[str, list[str]]:
     return topics
 
 
-def _fetch(fetch: Fetch, topic: str, fields: list[str], source: str) -> dict[str, np.ndarray]:
-    try:
-        arrays = fetch(topic, list(fields))
-    except SignalError:
-        raise
-    except (KeyError, CheckinError) as err:
-        detail = f"not found: {err.args[0] if err.args else topic}" if isinstance(err, KeyError) else str(err)
-        raise SignalError(f"{source}: topic '{topic}' (fields {', '.join(fields) or 'none'}): {detail}") from err
-    if TIME_KEY not in arrays:
-        raise SignalError(f"{source}: topic '{topic}': no '{TIME_KEY}' in the fetched arrays")
-    for name in fields:
-        if name not in arrays:
-            have = ", ".join(k for k in arrays if k != TIME_KEY) or "none"
-            raise SignalError(f"{source}: topic '{topic}' has no field '{name}' (fields: {have})")
-    return arrays
+def _fetch_error(err: Exception, topics: str, source: str) -> SignalError:
+    if isinstance(err, KeyError):
+        return SignalError(f"{source}: {topics}: not found: {err.args[0] if err.args else topics}")
+    if str(err).startswith(source):  # the reader already named the file (and the topic)
+        return SignalError(str(err))
+    return SignalError(f"{source}: {topics}: {err}")
 
 
-def evaluate_signals(template: Template, fetch: Fetch, *, source: str = "") -> Signals:
+def _fetch_all(fetch: Fetch, read: ReadMany | None, wanted: dict[str, list[str]],
+               source: str) -> dict[str, dict[str, np.ndarray]]:
+    """Every wanted topic's arrays, checked: one ``read`` call when given, else one fetch per topic."""
+    def topic_fields(topic: str) -> str:
+        return f"topic '{topic}' (fields {', '.join(wanted[topic]) or 'none'})"
+
+    if read is not None:
+        try:
+            got = read(list(wanted), {topic: list(fields) for topic, fields in wanted.items()})
+        except SignalError:
+            raise
+        except (KeyError, CheckinError) as err:
+            raise _fetch_error(err, "topics " + ", ".join(wanted), source) from err
+    else:
+        got = {}
+        for topic, fields in wanted.items():
+            try:
+                got[topic] = fetch(topic, list(fields))
+            except SignalError:
+                raise
+            except (KeyError, CheckinError) as err:
+                raise _fetch_error(err, topic_fields(topic), source) from err
+    for topic, fields in wanted.items():
+        arrays = got.get(topic)
+        if arrays is None:
+            raise SignalError(f"{source}: {topic_fields(topic)}: not returned by the reader")
+        if TIME_KEY not in arrays:
+            raise SignalError(f"{source}: topic '{topic}': no '{TIME_KEY}' in the fetched arrays")
+        for name in fields:
+            if name not in arrays:
+                have = ", ".join(k for k in arrays if k != TIME_KEY) or "none"
+                raise SignalError(f"{source}: topic '{topic}' has no field '{name}' (fields: {have})")
+    return got
+
+
+def evaluate_signals(template: Template, fetch: Fetch, *, source: str = "", read: ReadMany | None = None) -> Signals:
     """Build every signal of ``template`` from one log.
 
     Args:
         template: the loaded template.
         fetch: ``(topic, fields) -> arrays`` (``Log.arrays``); each topic is fetched once.
         source: names the log in errors (its path).
+        read: optional ``(topics, {topic: fields}) -> {topic: arrays}`` (``Log.read``): all
+            topics in one call (one pass over the log's chunks) instead of one fetch each.
 
     Returns:
         :class:`Signals` on the clock topic's log times.
@@ -282,7 +312,7 @@ def evaluate_signals(template: Template, fetch: Fetch, *, source: str = "") -> S
     """
     source = source or "<log>"
     clock = template.alignment.clock
-    fetched = {topic: _fetch(fetch, topic, fields, source) for topic, fields in _fields_per_topic(template).items()}
+    fetched = _fetch_all(fetch, read, _fields_per_topic(template), source)
     t_ns = np.unique(np.asarray(fetched[clock][TIME_KEY], dtype=np.int64))
     if t_ns.size == 0:
         raise SignalError(f"{source}: clock topic '{clock}' has no messages")

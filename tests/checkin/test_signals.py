@@ -313,3 +313,67 @@ def test_window_mask_is_the_intersection(phase: list[float], start: float | None
             window_mask(sig, window, source="x.mcap")
     else:
         assert window_mask(sig, window, source="x.mcap").tolist() == expected
+
+
+# --- through a real MCAP file and the ingest layer -----------------------------------------
+
+def _write_json_mcap(path: Path) -> None:
+    import json
+
+    from mcap.writer import Writer
+
+    with open(path, "wb") as fh:
+        w = Writer(fh)
+        w.start()
+        sid = w.register_schema(name="S", encoding="jsonschema", data=b"{}")
+        state = w.register_channel(topic="/state", message_encoding="json", schema_id=sid)
+        phase = w.register_channel(topic="/phase", message_encoding="json", schema_id=sid)
+        for i in range(10):
+            w.add_message(state, log_time=i * 10 * MS, publish_time=i * 10 * MS,
+                          data=json.dumps({"x": [i, 2 * i, 3.5], "ok": i % 2 == 0}).encode())
+        for i, p in ((0, 0), (3, 1), (8, 2)):  # 1 ns after the clock ticks 0, 3, 8
+            w.add_message(phase, log_time=i * 10 * MS + 1, publish_time=0, data=json.dumps({"phase": p}).encode())
+        w.finish()
+
+
+MCAP_TEMPLATE = """\
+version: 1
+experiment: t
+runs: {path: logs, incumbent: inc}
+alignment: {clock: /state, tolerance_s: 0.001}
+signals:
+  x: {topic: /state, field: x, unit: m}
+  x_norm: {norm: x}
+  ok: {topic: /state, field: ok, unit: bool}
+  phase: {topic: /phase, field: phase, tolerance_s: 1.0}
+windows:
+  operational: {signal: phase, equals: 1}
+metrics:
+  x_max: {reducer: max, signal: x_norm, window: operational}
+"""
+
+
+def test_through_a_real_mcap_with_arrays_or_one_read(tmp_path: Path) -> None:
+    ingest = pytest.importorskip("analysis.ingest")
+    mcap_path = tmp_path / "run.mcap"
+    _write_json_mcap(mcap_path)
+    template = _template(tmp_path, MCAP_TEMPLATE)
+    log = ingest.open_log(mcap_path, cache_dir=False)
+    one = evaluate_signals(template, log.arrays, source=str(mcap_path))
+    two = evaluate_signals(template, log.arrays, source=str(mcap_path), read=log.read)
+    x = np.array([[i, 2 * i, 3.5] for i in range(10)], dtype=float)
+    for sig in (one, two):
+        np.testing.assert_array_equal(sig.values["x"], x)
+        np.testing.assert_allclose(sig.values["x_norm"], [np.sqrt(i * i + 4 * i * i + 12.25) for i in range(10)])
+        assert sig.values["ok"].tolist() == [i % 2 == 0 for i in range(10)]
+        # previous: tick 0 has no phase sample at or before it (the first is 1 ns late)
+        np.testing.assert_array_equal(sig.values["phase"], [np.nan, 0, 0, 0, 1, 1, 1, 1, 1, 2])
+        assert sig.n_unaligned["phase"] == 1
+        assert window_mask(sig, template.windows["operational"]).tolist() == [False] * 4 + [True] * 5 + [False]
+    broken = _template(tmp_path, MCAP_TEMPLATE.replace("field: ok,", "field: okk,"))
+    for kwargs in ({}, {"read": log.read}):
+        with pytest.raises(SignalError) as err:
+            evaluate_signals(broken, log.arrays, source=str(mcap_path), **kwargs)
+        message = str(err.value)
+        assert message.startswith(f"{mcap_path}: ") and "/state" in message and "okk" in message
+        assert "\n" not in message
