@@ -23,7 +23,7 @@ which case they become float64 1.0 / 0.0 / NaN (a bool cannot hold NaN).
 """
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
