@@ -39,15 +39,11 @@ check-in folder for the report and the placer.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import hashlib
 import json
 import math
 import operator
-import os
-import shutil
-import tempfile
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -59,7 +55,6 @@ from analysis.fsutil import append_locked, atomic_write_text
 from analysis.provenance import REPO_ROOT, now_iso, stamp
 from analysis.report.checkin_data import Checkin, load_checkin, normalise_regime_value
 from analysis.report.render import md_environment, render
-from analysis.yamlio import load_yaml
 
 RULE = (
     "any failed gate or a claimed improvement that is not there -> REJECT; otherwise a regime "
@@ -145,55 +140,19 @@ class Verdict:
 def claim_specs(checkin: Checkin, claims_file: Path | None = None) -> list[Any]:
     """The claims to adjudicate: ``claims_file`` if given, else the check-in's template's.
 
-    Uses ``analysis.checkin.template`` (``load_template``/``load_claims``) when it is
-    importable; until then a minimal private reader of the ``claims:`` list. A template
+    Read by ``analysis.checkin.template`` (``load_template``/``load_claims``). A template
     that names a ``claims_file`` is read with the check-in's copy of it (``claims.yaml``).
 
     Raises:
-        ClaimsError: (or the template loader's error) when the claims cannot be read.
+        TemplateError: the template or the claims cannot be read (file:line: key path).
     """
-    template_path = checkin.path / "template.yaml"
-    try:
-        from analysis.checkin.template import load_claims, load_template  # type: ignore[import-not-found]
-    except ImportError:
-        from analysis.report import _claims_fallback as fallback
+    from analysis.checkin.template import load_claims, load_template
 
-        return fallback.read_claims(claims_file or template_path, checkin.path)
-    with _template_with_its_claims(checkin) as path:
-        template = load_template(path)
+    copy = checkin.path / "claims.yaml"
+    template = load_template(checkin.path / "template.yaml", claims_file=copy if copy.is_file() else None)
     if claims_file is not None:
         return list(load_claims(claims_file, template))
     return list(template.claims)
-
-
-@contextlib.contextmanager
-def _template_with_its_claims(checkin: Checkin) -> Iterator[Path]:
-    """The check-in's template.yaml, beside its claims file when it names one.
-
-    The check-in keeps the claims file as ``claims.yaml``, while the template names it by
-    its original relative path; the two are laid out in a temp folder so the loader
-    resolves the name to the copy.
-    """
-    template_path = checkin.path / "template.yaml"
-    copy = checkin.path / "claims.yaml"
-    try:
-        named = load_yaml(template_path).data.get("claims_file")
-    except (CheckinError, AttributeError):
-        named = None  # let load_template report the problem
-    if not isinstance(named, str) or Path(named).is_absolute() or not copy.is_file():
-        yield template_path
-        return
-    with tempfile.TemporaryDirectory(prefix="breve-claims-") as tmp:
-        rel = Path(named)
-        base = Path(tmp).joinpath(*(["t"] * rel.parts.count("..")))
-        target = Path(os.path.normpath(base / rel))
-        if Path(tmp) not in target.parents:
-            raise ClaimsError(f"{template_path}: claims_file '{named}' cannot be laid out beside the template")
-        base.mkdir(parents=True, exist_ok=True)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(template_path, base / "template.yaml")
-        shutil.copyfile(copy, target)
-        yield base / "template.yaml"
 
 
 # --- adjudication ---------------------------------------------------------------------
@@ -326,7 +285,16 @@ def _lens_regime(ctx: _Context) -> Lens:
                                  f"{len(ctx.inc_ok)} {ctx.incumbent} run(s)",))
 
 
+def _not_judged(ctx: _Context, name: str) -> Lens | None:
+    """Performance and safety are not judged without usable runs of both sides in the regime."""
+    if ctx.cand_ok and ctx.inc_ok:
+        return None
+    return Lens(name, UNSURE, ("not judged: no usable runs of both variants in the claimed regime (see regime)",))
+
+
 def _lens_performance(ctx: _Context) -> Lens:
+    if (skip := _not_judged(ctx, "performance")) is not None and ctx.improvements:
+        return skip
     if not ctx.improvements:
         return Lens("performance", PASS, ("no improvement claimed",))
     reasons = tuple(i.reason for i in ctx.improvements)
@@ -338,6 +306,8 @@ def _lens_performance(ctx: _Context) -> Lens:
 
 
 def _lens_safety(ctx: _Context) -> Lens:
+    if (skip := _not_judged(ctx, "safety")) is not None and ctx.gates:
+        return skip
     if not ctx.gates:
         return Lens("safety", PASS, ("no gates declared",))
     failed = [g for g in ctx.gates if g.passed is False]
@@ -369,6 +339,7 @@ def _lens_evidence(ctx: _Context) -> Lens:
         elif wc.get("flagged"):
             reasons.append(f"run {rid}: logged witnesses disagree with the Pinocchio recomputation ({_wc_text(wc)})")
     metrics = [i.metric for i in ctx.improvements] + [g.metric for g in ctx.gates]
+    few: dict[tuple[str, int], list[str]] = {}
     for variant, runs in ((ctx.spec.candidate, ctx.cand_ok), (ctx.incumbent, ctx.inc_ok)):
         for metric in dict.fromkeys(metrics):
             for rec in ctx.checkin.records(variant, metric, runs):
@@ -378,7 +349,8 @@ def _lens_evidence(ctx: _Context) -> Lens:
                 elif rec.get("status", "ok") != "ok":
                     reasons.append(f"{metric} of run {rec['run']}: {rec.get('status')}")
                 elif n is not None and int(n) < min_samples:
-                    reasons.append(f"{metric} of run {rec['run']}: {n} samples < min_samples {min_samples}")
+                    few.setdefault((str(rec["run"]), int(n)), []).append(metric)
+    reasons += [f"run {run}: {n} samples < min_samples {min_samples} for {', '.join(ms)}" for (run, n), ms in few.items()]
     reasons += [i.reason for i in ctx.improvements if i.status == "uncertain"]
     if reasons:
         return Lens("evidence", UNSURE, tuple(reasons))
@@ -417,7 +389,7 @@ def decide(lenses: Sequence[Lens]) -> tuple[str, tuple[str, ...]]:
     failed = [r for lens in lenses if lens.status == FAIL for r in lens.reasons]
     if failed:
         return REJECT, tuple(failed)
-    unsure = [r for lens in lenses if lens.status == UNSURE for r in lens.reasons]
+    unsure = list(dict.fromkeys(r for lens in lenses if lens.status == UNSURE for r in lens.reasons))
     if unsure:
         return INCONCLUSIVE, tuple(unsure)
     return ACCEPT, ("every claimed improvement is there, every gate holds, in the claimed regime, on sufficient evidence",)

@@ -9,6 +9,8 @@
 - ``stale-number``: a number in a block's table differs from the check-in's metrics (the one
   the block names, or ``checkin_dir`` when given), or the table's shape differs from what
   the block asks for;
+- ``stale-verdict``: a claim in a block does not show the verdict in the check-in's
+  ``verdicts.json``;
 - ``stale-block``: a block placed from an older check-in than the newest one of the same
   experiment found beside it (``<logs>/logs_*/<experiment>/run/checkin_*/``), or from a
   check-in other than ``checkin_dir``;
@@ -116,6 +118,14 @@ def _check_block(block: Block, fixed: Checkin | None, cache: dict[Path, Checkin 
             problems.append(Problem("stale-block", block.page, block.begin,
                                     f"block '{block.id}' was placed from {checkin.checkin_id} ({checkin.path}); "
                                     f"a newer check-in exists: {newest}"))
+    verdicts = {str(v.get("claim_id")): str(v.get("verdict")) for v in (checkin.verdicts or [])}
+    for claim in block.claims:
+        line = next((x for x in block.body.splitlines() if x.startswith(f"- claim `{claim}`")), None)
+        want_v = verdicts.get(claim)
+        if line is None or want_v is None or f"**{want_v}**" not in line:
+            problems.append(Problem("stale-verdict", block.page, block.begin,
+                                    f"block '{block.id}': claim {claim} does not show the check-in's verdict "
+                                    f"{want_v or '(not adjudicated)'}"))
     want = expected_cells(checkin, block)
     have = table_cells(block.body)
     if len(have) != len(want):

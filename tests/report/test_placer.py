@@ -119,11 +119,11 @@ def test_wiki_check_catches_stale_number_missing_asset_and_orphans(checkin_dir: 
     wiki = _wiki(tmp_path)
     place(checkin_dir, wiki_dir=wiki)
     page = wiki / "concepts" / "onset.md"
-    page.write_text(page.read_text().replace("| 0.178 | 0.107 |", "| 0.178 | 0.100 |"))
+    page.write_text(page.read_text().replace("| 0.178 | 0.107 |", "| 0.178 | 0.100 |").replace("**REJECT**", "**ACCEPT**"))
     (wiki / "assets" / "demo--tracking_overlay.png").unlink()
     (wiki / "assets" / "old--thing.png").write_bytes(b"\x89PNG old")
     kinds = {(p.kind, p.path.name) for p in check_wiki(wiki)}
-    assert ("stale-number", "onset.md") in kinds
+    assert ("stale-number", "onset.md") in kinds and ("stale-verdict", "onset.md") in kinds
     assert ("broken-link", "onset.md") in kinds
     assert ("orphan-sidecar", "demo--tracking_overlay.png.json") in kinds
     assert ("orphan-asset", "old--thing.png") in kinds and ("no-provenance", "old--thing.png") in kinds
