@@ -1,0 +1,69 @@
+"""simulate_campaign and `checkin simulate`: files, names, seeds, parallel runs, clear errors."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from mcap.reader import make_reader
+from mcap_ros2.reader import read_ros2_messages
+
+from analysis.cli import main as cli_main
+from analysis.demo.campaign import DEFAULT_CAMPAIGN, simulate_campaign
+from analysis.provenance import REPO_ROOT
+
+
+def states(path):
+    return np.array([m.ros_msg.q for m in read_ros2_messages(str(path), topics=["/breve/state"])])
+
+
+def test_default_campaign_path():
+    assert DEFAULT_CAMPAIGN == REPO_ROOT / "analysis_YAMLs" / "campaigns" / "demo.yaml"
+    assert DEFAULT_CAMPAIGN.is_file()
+
+
+def test_parallel_seeded_runs_are_named_and_reproducible(tmp_path):
+    out = tmp_path / "logs"
+    paths = simulate_campaign(DEFAULT_CAMPAIGN, out, duration=2.0, rate=10.0, seeds=2,
+                              variants=["low_onset", "incumbent_off"], jobs=2, progress=False)
+    assert [p.name for p in paths] == ["low_onset_s0.mcap", "low_onset_s1.mcap", "incumbent_off_s0.mcap", "incumbent_off_s1.mcap"]
+    assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in paths)   # no temp files left
+    for p in paths:
+        with open(p, "rb") as fh:
+            meta = {m.name: m.metadata for m in make_reader(fh).iter_metadata()}["breve_run"]
+        variant, seed = p.stem.rsplit("_s", 1)
+        assert (meta["variant"], meta["seed"]) == (variant, seed)
+        assert json.loads(meta["params"])["mission.duration"] == 2.0
+        assert len(states(p)) == 20
+    # seeds differ (noise, disturbance); the same seed in one process gives the same run
+    assert not np.array_equal(states(paths[0]), states(paths[1]))
+    again = simulate_campaign(DEFAULT_CAMPAIGN, tmp_path / "again", duration=2.0, rate=10.0, seeds=2,
+                              variants=["low_onset"], jobs=1, progress=False)
+    np.testing.assert_array_equal(states(again[1]), states(paths[1]))
+
+
+def test_single_seed_names_and_cli(tmp_path, capsys):
+    out = tmp_path / "cli"
+    code = cli_main(["simulate", str(DEFAULT_CAMPAIGN), "--out", str(out), "--duration", "1", "--rate", "10",
+                     "--variants", "incumbent", "--jobs", "1"])
+    assert code == 0
+    captured = capsys.readouterr()
+    assert captured.out.strip() == str(out / "incumbent.mcap")
+    assert "simulate" in captured.err          # the tqdm bar goes to stderr
+    assert (out / "incumbent.mcap").is_file()
+
+
+def test_cli_errors_are_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(DEFAULT_CAMPAIGN.read_text().replace("controller.base.gamma_regularization.floor: 0.020",
+                                                        "controller.base.gamma_regularization.flor: 0.020", 1))
+    cases = [
+        ([str(bad)], "variant 'low_onset' overrides 'controller.base.gamma_regularization.flor'"),
+        ([str(DEFAULT_CAMPAIGN), "--variants", "nope"], "no variant 'nope'"),
+        ([str(DEFAULT_CAMPAIGN), "--jobs", "0"], "--jobs must be at least 1"),
+        ([str(tmp_path / "missing.yaml")], "cannot read"),
+    ]
+    for argv, needle in cases:
+        code = cli_main(["simulate", *argv, "--out", str(tmp_path / "o"), "--duration", "1", "--rate", "5"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2, argv
+        assert len(err) == 1 and needle in err[0] and "Traceback" not in err[0], err
