@@ -146,8 +146,9 @@ def test_wiki_check_flags_block_from_an_older_checkin(make_checkin, tmp_path: Pa
     problems = check_wiki(wiki)
     assert [p.kind for p in problems] == ["stale-block"] and "checkin_PM0130" in problems[0].message
     pinned = {p.kind for p in check_wiki(wiki, checkin_dir=new)}
-    assert pinned == {"stale-block", "stale-number"}
+    assert pinned == {"stale-block", "stale-number", "stale-verdict"}  # new is not adjudicated yet
     adjudicate(new)
+    assert {p.kind for p in check_wiki(wiki, checkin_dir=new)} == {"stale-block", "stale-number"}
     place(new, wiki_dir=wiki)
     assert check_wiki(wiki) == []
 
