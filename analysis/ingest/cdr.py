@@ -73,7 +73,8 @@ class FixedLayout:
         return np.dtype({
             "names": self.names,
             "formats": [order + c if n is None else (order + c, (n,)) for c, n in self.formats],
-            "offsets": self.offsets, "itemsize": max(self.size, 1),
+            # rounded up to 8 so that rows of an (n, itemsize) block keep every field aligned
+            "offsets": self.offsets, "itemsize": max(self.size + (-self.size % 8), 8),
         })
 
 
@@ -132,15 +133,26 @@ class FixedDecoder:
             bad = int(np.flatnonzero(lens < size)[0])
             raise CdrError(f"a message is {int(lens[bad])} bytes, its fixed-size type needs {size}")
         dt = self._dtypes["<" if little else ">"]
+        if not size:
+            return
+        # Copy the payloads into one aligned (n, size) block first: field views of the raw
+        # chunk are unaligned (payloads start 35 bytes into each record) and numpy's
+        # unaligned strided copies are several times slower than this one extra pass.
+        arr = np.frombuffer(buf, np.uint8)
         stride = int(starts[1] - starts[0]) if n > 1 else size
         if n > 1 and stride >= size and (np.diff(starts) == stride).all():
-            rec = np.ndarray((n,), dt, buffer=buf, offset=int(starts[0]), strides=(stride,))
-        elif size:
-            arr = np.frombuffer(buf, np.uint8)
-            block = arr[starts[:, None] + np.arange(size)]
-            rec = block.view(dt)[:, 0]
+            src = np.lib.stride_tricks.as_strided(arr[int(starts[0]):], shape=(n, size), strides=(stride, 1), writeable=False)
         else:
-            return
+            # interleaved channels: row-level fancy index of a zero-copy sliding window, one
+            # memcpy of `size` bytes per message (~50x faster than an element-level index)
+            win = np.lib.stride_tricks.as_strided(arr, shape=(len(arr) - size + 1, size), strides=(1, 1), writeable=False)
+            src = win[starts]
+        if dt.itemsize == size:
+            block = np.ascontiguousarray(src)
+        else:
+            block = np.empty((n, dt.itemsize), np.uint8)
+            block[:, :size] = src
+        rec = block.view(dt)[:, 0]
         rows = slice(row0, row0 + n)
         for key, dst in out.items():
             names, outer = self.layout.groups[key]
@@ -181,6 +193,8 @@ class _Gen:
                 dt = np.dtype(object) if f.type in STRINGS else _np_dtype(f.type)
                 shape = (f.array,) if (f.array is not None and f.array >= 0) else ()
                 kind = "scalar" if f.array is None else ("fixed" if f.array >= 0 and f.type not in STRINGS else "list")
+                if f.is_sequence:
+                    kind = "strseq" if f.type in STRINGS else "seq"
                 out.append((Leaf(key, dt, shape), kind))
             elif f.array is None:
                 out.extend(self.leaves_of(f.type, key + ".", depth + 1))
@@ -272,6 +286,9 @@ class _Gen:
                 leaf_i[0] += 1
                 if size == 1:
                     lines.append(f"{ind}a{li}(buf[p:p + n]); p += n")
+                elif self.order == "<":  # raw bytes now, one numpy conversion per column at the end
+                    lines.append(f"{ind}if n: p += -(p - base) & {size - 1}")
+                    lines.append(f"{ind}a{li}(buf[p:p + n * {size}]); p += n * {size}")
                 else:
                     dname = f"D{li}_{depth}_{len(self.consts)}"
                     self.consts[dname] = np.dtype(self.order + code)
@@ -351,8 +368,9 @@ def _to_array(v: Any, dtype: np.dtype) -> Any:
     if isinstance(v, np.ndarray):
         return v.astype(bool) if dtype == bool else v
     if isinstance(v, (bytes, bytearray)):
-        a = np.frombuffer(v, np.uint8)
-        return a.astype(bool) if dtype == bool else a.view(dtype).copy()
+        if dtype == bool:
+            return np.frombuffer(v, np.uint8).astype(bool)
+        return np.frombuffer(v, dtype.newbyteorder("<")).astype(dtype)
     if isinstance(v, (list, tuple)):
         if v and isinstance(v[0], (list, tuple, np.ndarray, bytes)):
             rows = [_to_array(x, dtype) for x in v]
@@ -362,8 +380,10 @@ def _to_array(v: Any, dtype: np.dtype) -> Any:
 
 
 def _obj1d(v: list) -> np.ndarray:
+    """A 1-D object array holding the items of ``v`` as they are (never broadcast into 2-D)."""
     a = np.empty(len(v), dtype=object)
-    a[:] = list(v)
+    for i, x in enumerate(v):
+        a[i] = x
     return a
 
 
@@ -381,6 +401,16 @@ def _stack(rows: list, dtype: np.dtype) -> np.ndarray:
     return _obj1d(rows)
 
 
+def _join_sequences(values: list[bytes], dtype: np.dtype) -> np.ndarray:
+    """One column from the raw little-endian bytes of each row's primitive sequence."""
+    wire = np.dtype(np.uint8) if dtype == bool else dtype.newbyteorder("<")
+    flat = np.frombuffer(b"".join(values), wire).astype(dtype)
+    lens = np.fromiter(map(len, values), np.int64, len(values)) // wire.itemsize
+    if (lens == lens[0]).all():
+        return flat.reshape(len(values), int(lens[0]))
+    return _obj1d(np.split(flat, np.cumsum(lens)[:-1]))
+
+
 def finish_column(values: list, leaf: Leaf, kind: str) -> np.ndarray:
     """Turn the per-row values the generated code appended into one column array."""
     if kind == "scalar":
@@ -389,6 +419,16 @@ def finish_column(values: list, leaf: Leaf, kind: str) -> np.ndarray:
         return np.array(values, dtype=leaf.dtype)
     if kind == "fixed":
         return np.array(values, dtype=leaf.dtype).reshape((len(values),) + leaf.shape)
+    if kind == "seq" and values and all(type(v) is bytes for v in values):
+        return _join_sequences(values, leaf.dtype)
+    if kind == "strseq" and values:
+        n0 = len(values[0])
+        if all(len(v) == n0 for v in values):
+            out = np.empty((len(values), n0), dtype=object)
+            for i, v in enumerate(values):
+                out[i, :] = v
+            return out
+        return _obj1d([_obj1d(v) for v in values])
     rows = [_to_array(v, leaf.dtype) for v in values]
     if not rows:
         return np.empty((0,) + leaf.shape, dtype=leaf.dtype)

@@ -29,7 +29,13 @@ class ChannelDecoder(Protocol):
     leaf_keys: list[str] | None
     fast: bool
 
-    def decode(self, batches: Iterable[Batch], total: int, keys: list[str] | None) -> dict[str, np.ndarray]:
+    def start(self, total: int, keys: list[str] | None) -> Any:
+        ...
+
+    def feed(self, state: Any, buf: bytes, starts: np.ndarray, lens: np.ndarray) -> None:
+        ...
+
+    def finish(self, state: Any) -> dict[str, np.ndarray]:
         ...
 
 
@@ -58,24 +64,38 @@ class Ros2Decoder:
         edges = [0, *cuts.tolist(), len(starts)]
         return [(slice(a, b), bool(little[a])) for a, b in zip(edges[:-1], edges[1:]) if b > a]
 
-    def decode(self, batches: Iterable[Batch], total: int, keys: list[str] | None) -> dict[str, np.ndarray]:
+    def start(self, total: int, keys: list[str] | None) -> Any:
         keys = self.leaf_keys if keys is None else keys
         if self.fast:
-            out = self.dec.alloc(total, keys)
-            row = 0
-            for buf, starts, lens in batches:
-                for sl, little in self._endian_runs(buf, starts, lens):
-                    n = sl.stop - sl.start
-                    if row + n > total:
-                        raise CdrError("more messages than the index counted")
-                    self.dec.fill(out, row, buf, starts[sl] + 4, lens[sl] - 4, little)
-                    row += n
-            return out if row == total else {k: v[:row].copy() for k, v in out.items()}
-        lists = self.dec.start()
-        for buf, starts, lens in batches:
-            for sl, little in self._endian_runs(buf, starts, lens):
-                self.dec.feed(lists, buf, starts[sl] + 4, little)
-        return self.dec.finish(lists, keys)
+            return {"out": self.dec.alloc(total, keys), "row": 0, "total": total}
+        return {"lists": self.dec.start(), "keys": keys}
+
+    def feed(self, st: Any, buf: bytes, starts: np.ndarray, lens: np.ndarray) -> None:
+        for sl, little in self._endian_runs(buf, starts, lens):
+            if self.fast:
+                n = sl.stop - sl.start
+                if st["row"] + n > st["total"]:
+                    raise CdrError("more messages than the index counted")
+                self.dec.fill(st["out"], st["row"], buf, starts[sl] + 4, lens[sl] - 4, little)
+                st["row"] += n
+            else:
+                self.dec.feed(st["lists"], buf, starts[sl] + 4, little)
+
+    def finish(self, st: Any) -> dict[str, np.ndarray]:
+        if self.fast:
+            out, row = st["out"], st["row"]
+            return out if row == st["total"] else {k: v[:row].copy() for k, v in out.items()}
+        return self.dec.finish(st["lists"], st["keys"])
+
+    def decode(self, batches: Iterable[Batch], total: int, keys: list[str] | None) -> dict[str, np.ndarray]:
+        return _decode_all(self, batches, total, keys)
+
+
+def _decode_all(dec: Any, batches: Iterable[Batch], total: int, keys: list[str] | None) -> dict[str, np.ndarray]:
+    st = dec.start(total, keys)
+    for buf, starts, lens in batches:
+        dec.feed(st, buf, starts, lens)
+    return dec.finish(st)
 
 
 def _json_schema_keys(schema: dict[str, Any], prefix: str = "", depth: int = 0) -> list[str]:
@@ -106,18 +126,23 @@ class JsonDecoder:
                 raise DecoderError(f"{where}: its JSON schema does not parse ({err})") from err
             self.leaf_keys = keys or None
 
+    def start(self, total: int, keys: list[str] | None) -> Any:
+        return {"rows": [], "keys": keys}
+
+    def feed(self, st: Any, buf: bytes, starts: np.ndarray, lens: np.ndarray) -> None:
+        rows, loads, mv = st["rows"], orjson.loads, memoryview(buf)
+        for s, n in zip(starts.tolist(), lens.tolist()):
+            try:
+                obj = loads(mv[s:s + n])
+            except orjson.JSONDecodeError as err:
+                raise DecoderError(f"message {len(rows)} is not valid JSON ({err})") from err
+            rows.append(obj if isinstance(obj, dict) else {"value": obj})
+
+    def finish(self, st: Any) -> dict[str, np.ndarray]:
+        return rowcols.columns(st["rows"], st["keys"])
+
     def decode(self, batches: Iterable[Batch], total: int, keys: list[str] | None) -> dict[str, np.ndarray]:
-        rows: list[Any] = []
-        loads = orjson.loads
-        for buf, starts, lens in batches:
-            mv = memoryview(buf)
-            for s, n in zip(starts.tolist(), lens.tolist()):
-                try:
-                    obj = loads(mv[s:s + n])
-                except orjson.JSONDecodeError as err:
-                    raise DecoderError(f"message {len(rows)} is not valid JSON ({err})") from err
-                rows.append(obj if isinstance(obj, dict) else {"value": obj})
-        return rowcols.columns(rows, keys)
+        return _decode_all(self, batches, total, keys)
 
 
 def _pb_is_repeated(f: Any) -> bool:
@@ -173,19 +198,25 @@ class ProtobufDecoder:
         self.leaf_keys = None
         self._schema_name = schema.name
 
+    def start(self, total: int, keys: list[str] | None) -> Any:
+        return {"rows": [], "keys": keys}
+
+    def feed(self, st: Any, buf: bytes, starts: np.ndarray, lens: np.ndarray) -> None:
+        rows, mv = st["rows"], memoryview(buf)
+        for s, n in zip(starts.tolist(), lens.tolist()):
+            try:
+                msg = self._decode(bytes(mv[s:s + n]))
+            except Exception as err:
+                raise DecoderError(f"message {len(rows)} does not parse as {self._schema_name} ({err})") from err
+            if self.leaf_keys is None:
+                self.leaf_keys = _pb_keys(msg.DESCRIPTOR)
+            rows.append(_pb_to_dict(msg))
+
+    def finish(self, st: Any) -> dict[str, np.ndarray]:
+        return rowcols.columns(st["rows"], st["keys"] if st["keys"] is not None else self.leaf_keys)
+
     def decode(self, batches: Iterable[Batch], total: int, keys: list[str] | None) -> dict[str, np.ndarray]:
-        rows: list[dict[str, Any]] = []
-        for buf, starts, lens in batches:
-            mv = memoryview(buf)
-            for s, n in zip(starts.tolist(), lens.tolist()):
-                try:
-                    msg = self._decode(bytes(mv[s:s + n]))
-                except Exception as err:
-                    raise DecoderError(f"message {len(rows)} does not parse as {self._schema_name} ({err})") from err
-                if self.leaf_keys is None:
-                    self.leaf_keys = _pb_keys(msg.DESCRIPTOR)
-                rows.append(_pb_to_dict(msg))
-        return rowcols.columns(rows, keys if keys is not None else self.leaf_keys)
+        return _decode_all(self, batches, total, keys)
 
 
 Factory = Callable[[Any, str], ChannelDecoder]

@@ -18,7 +18,6 @@ import difflib
 import functools
 import os
 import warnings
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,7 +26,7 @@ import numpy as np
 
 from analysis.ingest import scanner as sc
 from analysis.ingest.cache import ColumnCache
-from analysis.ingest.decoders import Batch, ChannelDecoder, decoder_for
+from analysis.ingest.decoders import ChannelDecoder, decoder_for
 from analysis.ingest.errors import DamageWarning, IngestError
 from analysis.ingest.scanner import Damage
 from analysis.provenance import REPO_ROOT, sha256_file
@@ -206,26 +205,6 @@ class Log:
         return out
 
     # ------------------------------------------------------------------ decoding
-    def _batches(self, cid: int, sink: list[Damage]) -> Iterator[Batch]:
-        """(chunk buffer, payload starts, lengths) of channel ``cid``, chunk by chunk, in file order."""
-        fh = sc.open_file(str(self.path))
-        try:
-            for ref in self._scan.chunks:
-                if ref.index is None or cid not in ref.index or ref.offset in self._bad_chunks:
-                    continue
-                try:
-                    buf = sc.read_chunk(fh, ref)
-                    starts, lens, times = sc.locate_messages(buf, ref.index[cid][0], cid)
-                except (sc.ChunkError, sc._Bad) as err:
-                    self._bad_chunks.add(ref.offset)
-                    sink.append(self._chunk_damage(ref, err))
-                    continue
-                self._batch_times.append(times)
-                yield buf, starts, lens
-                del buf
-        finally:
-            fh.close()
-
     def _chunk_damage(self, ref: sc.ChunkRef, err: Exception) -> Damage:
         idx = ref.index or {}
         topics = tuple(sorted(self._scan.channels[c].topic for c in idx if c in self._scan.channels))
@@ -233,28 +212,62 @@ class Log:
         why = str(err).split(": ", 1)[-1] if isinstance(err, sc.ChunkError) else f"chunk at byte {ref.offset}: records do not parse ({err})"
         return Damage("chunk", ref.offset, f"{why}; its {count} messages are skipped", topics, ref.start_ns, ref.end_ns, count)
 
-    def _decode(self, topic: str, keys: list[str] | None) -> dict[str, np.ndarray]:
-        info = self.channel(topic)
-        dec = self.decoder(topic)
-        total = sum(len(ref.index[info.id][0]) for ref in self._scan.chunks
-                    if ref.index and info.id in ref.index and ref.offset not in self._bad_chunks)
-        self._batch_times: list[np.ndarray] = []
+    def _decode_many(self, wanted: dict[str, list[str] | None]) -> dict[str, dict[str, np.ndarray]]:
+        """Decode several topics in one pass over the chunks (each chunk read once)."""
+        infos = {t: self.channel(t) for t in wanted}
+        decs = {t: self.decoder(t) for t in wanted}
+        topic_of = {infos[t].id: t for t in wanted}
+        states: dict[str, Any] = {}
+        times: dict[str, list[np.ndarray]] = {t: [] for t in wanted}
+        for t, keys in wanted.items():
+            cid = infos[t].id
+            total = sum(len(ref.index[cid][0]) for ref in self._scan.chunks
+                        if ref.index and cid in ref.index and ref.offset not in self._bad_chunks)
+            states[t] = decs[t].start(total, keys)
         found: list[Damage] = []
+        fh = sc.open_file(str(self.path))
         try:
-            cols = dec.decode(self._batches(info.id, found), total, keys)
-        except IngestError as err:
-            msg = str(err)
-            raise LogError(msg if msg.startswith(str(self.path)) else f"{self.path}: channel {topic}: {msg}") from err
+            for ref in self._scan.chunks:
+                cids = [c for c in topic_of if ref.index and c in ref.index]
+                if not cids or ref.offset in self._bad_chunks:
+                    continue
+                try:
+                    buf = sc.read_chunk(fh, ref)
+                    located = {c: sc.locate_messages(buf, ref.index[c][0], c) for c in cids}
+                except (sc.ChunkError, sc._Bad) as err:
+                    self._bad_chunks.add(ref.offset)
+                    found.append(self._chunk_damage(ref, err))
+                    continue
+                for c, (starts, lens, tm) in located.items():
+                    t = topic_of[c]
+                    try:
+                        decs[t].feed(states[t], buf, starts, lens)
+                    except IngestError as err:
+                        msg = str(err)
+                        raise LogError(msg if msg.startswith(str(self.path)) else f"{self.path}: channel {t}: {msg}") from err
+                    times[t].append(tm)
+                del buf
         finally:
+            fh.close()
             if found:
                 self._record(found)
-        t = np.concatenate(self._batch_times) if self._batch_times else np.zeros(0, np.int64)
-        out = {"log_time_ns": t.astype(np.int64, copy=False)}
-        out.update(cols)
-        if len(t) > 1 and (np.diff(t) < 0).any():
-            order = np.argsort(t, kind="stable")
-            out = {k: v[order] for k, v in out.items()}
-        return out
+        result: dict[str, dict[str, np.ndarray]] = {}
+        for t in wanted:
+            try:
+                cols = decs[t].finish(states[t])
+            except IngestError as err:
+                raise LogError(f"{self.path}: channel {t}: {err}") from err
+            tt = np.concatenate(times[t]) if times[t] else np.zeros(0, np.int64)
+            out = {"log_time_ns": tt.astype(np.int64, copy=False)}
+            out.update(cols)
+            if len(tt) > 1 and (np.diff(tt) < 0).any():
+                order = np.argsort(tt, kind="stable")
+                out = {k: v[order] for k, v in out.items()}
+            result[t] = out
+        return result
+
+    def _decode(self, topic: str, keys: list[str] | None) -> dict[str, np.ndarray]:
+        return self._decode_many({topic: keys})[topic]
 
     def _record(self, found: list[Damage]) -> None:
         new = [d for d in found if all((d.kind, d.offset) != (o.kind, o.offset) for o in self.damage)]
@@ -275,27 +288,57 @@ class Log:
         Raises:
             LogError: unknown topic or field (naming the nearest), or the channel does not decode.
         """
-        dec = self.decoder(topic)
-        keys = self._select(topic, dec.leaf_keys, fields) if dec.leaf_keys is not None else None
-        cache_key = None
-        if self._cache is not None:
-            cache_key = self._cache.entry_key(self.sha256, topic, keys if fields is not None else None)
-            hit = self._cache.get(cache_key)
-            if hit is not None:
-                cols, dmg = hit
-                self._record([Damage(**{**d, "topics": tuple(d["topics"])}) for d in dmg])
-                return cols
-        before = len(self.damage)
-        cols = self._decode(topic, keys)
-        if dec.leaf_keys is None and fields is not None:
-            sel = self._select(topic, [k for k in cols if k != "log_time_ns"], fields)
-            cols = {"log_time_ns": cols["log_time_ns"], **{k: cols[k] for k in sel}}
-        if cache_key is not None:
-            chunk_dmg = [d.to_dict() for d in self.damage[before:]] + [
-                d.to_dict() for d in self.damage if d.kind == "chunk" and topic in d.topics
-            ]
-            self._cache.put(cache_key, cols, chunk_dmg)
-        return cols
+        return self.read([topic], {topic: fields})[topic]
+
+    def read(self, topics: list[str] | None = None,
+             fields: dict[str, list[str] | str | None] | None = None) -> dict[str, dict[str, np.ndarray]]:
+        """:meth:`arrays` of several topics, decoding those not cached in one pass over the chunks.
+
+        Args:
+            topics: topics to read (None: every channel that has a decoder).
+            fields: per topic, the ``fields`` argument of :meth:`arrays`.
+
+        Raises:
+            LogError: as :meth:`arrays`, for the first topic that fails.
+        """
+        fields = fields or {}
+        if topics is None:
+            topics = []
+            for c in self.channels:
+                try:
+                    self.decoder(c.topic)
+                    topics.append(c.topic)
+                except LogError:
+                    pass
+        result: dict[str, dict[str, np.ndarray]] = {}
+        todo: dict[str, list[str] | None] = {}
+        cache_keys: dict[str, str] = {}
+        for topic in topics:
+            dec = self.decoder(topic)
+            f = fields.get(topic)
+            keys = self._select(topic, dec.leaf_keys, f) if dec.leaf_keys is not None else None
+            if self._cache is not None:
+                cache_keys[topic] = self._cache.entry_key(self.sha256, topic, keys if f is not None else None)
+                hit = self._cache.get(cache_keys[topic])
+                if hit is not None:
+                    cols, dmg = hit
+                    self._record([Damage(**{**d, "topics": tuple(d["topics"])}) for d in dmg])
+                    result[topic] = cols
+                    continue
+            todo[topic] = keys
+        if todo:
+            decoded = self._decode_many(todo)
+            for topic, cols in decoded.items():
+                dec = self.decoder(topic)
+                f = fields.get(topic)
+                if dec.leaf_keys is None and f is not None:
+                    sel = self._select(topic, [k for k in cols if k != "log_time_ns"], f)
+                    cols = {"log_time_ns": cols["log_time_ns"], **{k: cols[k] for k in sel}}
+                if topic in cache_keys:
+                    dmg = [d.to_dict() for d in self.damage if d.kind == "chunk" and topic in d.topics]
+                    self._cache.put(cache_keys[topic], cols, dmg)
+                result[topic] = cols
+        return {t: result[t] for t in topics}
 
     def frame(self, topic: str, fields: list[str] | str | None = None) -> Any:
         """Columns of ``topic`` as a pandas DataFrame: fixed arrays and equal-length sequences

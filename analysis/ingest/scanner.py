@@ -56,6 +56,8 @@ _FOOTER_LEN = 1 + 8 + 20
 _REC = struct.Struct("<BQ")
 _MSG_HDR = 31  # opcode 1 + length 8 + channel 2 + sequence 4 + log_time 8 + publish_time 8
 _KNOWN_COMPRESSION = ("", "zstd", "lz4")
+_HDR_DT = np.dtype({"names": ["op", "length", "channel", "log_time"], "formats": ["u1", "<u8", "<u2", "<u8"],
+                    "offsets": [0, 1, 9, 15], "itemsize": _MSG_HDR})
 
 
 class ScanError(IngestError):
@@ -260,14 +262,19 @@ def locate_messages(buf: bytes, offsets: np.ndarray, channel_id: int) -> tuple[n
     arr = np.frombuffer(buf, np.uint8)
     if int(offsets.max()) + _MSG_HDR > len(arr) or int(offsets.min()) < 0:
         raise _Bad("message index points past the end of the chunk")
-    hdr = arr[offsets[:, None] + np.arange(_MSG_HDR)]
-    if not (hdr[:, 0] == Opcode.MESSAGE).all():
+    stride = int(offsets[1] - offsets[0]) if n > 1 else 0
+    if n > 1 and stride >= _MSG_HDR and (np.diff(offsets) == stride).all():
+        # one channel per chunk and equal sizes: view the record headers in place
+        hdr = np.ndarray((n,), _HDR_DT, buffer=buf, offset=int(offsets[0]), strides=(stride,))
+    else:
+        win = np.lib.stride_tricks.as_strided(arr, shape=(len(arr) - _MSG_HDR + 1, _MSG_HDR), strides=(1, 1), writeable=False)
+        hdr = win[offsets].view(_HDR_DT)[:, 0]
+    if not (hdr["op"] == Opcode.MESSAGE).all():
         raise _Bad("message index points at a record that is not a message")
-    rec_len = hdr[:, 1:9].copy().view("<u8")[:, 0].astype(np.int64)
-    chan = hdr[:, 9:11].copy().view("<u2")[:, 0]
-    log_time = hdr[:, 15:23].copy().view("<u8")[:, 0].astype(np.int64)
-    if not (chan == channel_id).all():
+    if not (hdr["channel"] == channel_id).all():
         raise _Bad("message index points at a message of another channel")
+    rec_len = hdr["length"].astype(np.int64)
+    log_time = hdr["log_time"].astype(np.int64)
     starts = offsets + _MSG_HDR
     lens = rec_len - 22
     if (lens < 0).any() or int((starts + lens).max()) > len(arr):
