@@ -21,6 +21,18 @@ from pathlib import Path
 from analysis.errors import CheckinError
 
 
+def _read_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _read_umask()
+#: modes for outputs created through temp files (mkstemp/mkdtemp make them private)
+FILE_MODE = 0o666 & ~_UMASK
+DIR_MODE = 0o777 & ~_UMASK
+
+
 class OutputError(CheckinError):
     """An output could not be written (unwritable folder, full disk, lock held)."""
 
@@ -39,6 +51,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     except OSError as err:
         raise OutputError(f"{path}: cannot write here: {err.strerror or err}") from err
     try:
+        os.fchmod(fd, FILE_MODE)  # mkstemp makes 0600; outputs are ordinary files
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()

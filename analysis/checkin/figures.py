@@ -24,6 +24,8 @@ from analysis.fsutil import atomic_write_bytes  # noqa: E402
 #: Okabe & Ito (2008), without black, which marks the incumbent.
 OKABE_ITO = ("#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#F0E442", "#999999")
 INCUMBENT_COLOUR = "#000000"
+#: reference lines (floors): distinct from each other and from the variants' solid lines
+_HLINE_STYLES = [("#D55E00", ":"), ("#0072B2", "-."), ("#009E73", (0, (1, 3)))]
 
 
 @dataclass(frozen=True)
@@ -106,8 +108,8 @@ def _overlay(req: FigureRequest, styles: dict[str, Style]) -> plt.Figure:
         ax.plot(s.t_s, y, color=st.colour, ls=st.linestyle, lw=st.linewidth, zorder=st.zorder,
                 label=s.variant if s.variant not in labelled else None)
         labelled.add(s.variant)
-    for y, label in req.hlines:
-        ax.axhline(y, color="#D55E00", ls=":", lw=1.4, zorder=6, label=label or None)
+    for (y, label), (colour, ls) in zip(req.hlines, _HLINE_STYLES * (1 + len(req.hlines) // len(_HLINE_STYLES))):
+        ax.axhline(y, color=colour, ls=ls, lw=1.4, zorder=6, label=label or None)
     ax.set_yscale(req.yscale)
     ax.set_xlabel("mission time [s]")
     ax.set_ylabel(req.ylabel)

@@ -1,0 +1,99 @@
+"""Recompute the kinematic witnesses from logged q with Pinocchio and compare with the logs.
+
+The logged s_min_J / s_min_G / p_c are what the controller believed; recomputing them from
+the logged configuration with the same robot model tells whether the logged witness and the
+physics agree. A deviation above tolerance is flagged. "Collapse together" tests whether the
+singularity is physical: when s_min_J dips below the collapse floor, s_min_G must dip with it
+(both are computed on undamped maps, so damping cannot cause one without the other).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from analysis.errors import CheckinError
+
+
+class WitnessError(CheckinError):
+    """The witnesses cannot be recomputed (no q, wrong shape)."""
+
+
+@dataclass
+class WitnessResult:
+    n: int
+    summary: dict[str, Any]
+    metrics: list[tuple[str, float, str]] = field(default_factory=list)
+
+
+_ROBOT = None
+
+
+def _robot():
+    global _ROBOT
+    if _ROBOT is None:
+        from analysis.robot import RobotModel
+
+        _ROBOT = RobotModel()
+    return _ROBOT
+
+
+def _rank(x: np.ndarray) -> np.ndarray:
+    r = np.empty(len(x))
+    r[np.argsort(x, kind="stable")] = np.arange(len(x))
+    return r
+
+
+def collapse_together(s_j: np.ndarray, s_g: np.ndarray, floor: float) -> tuple[bool, float]:
+    """(collapsed together?, Spearman rank correlation of s_min_J and s_min_G).
+
+    True when s_min_J falls below ``floor`` somewhere, the two witnesses are rank-correlated
+    (rho >= 0.8) and, where s_min_J is lowest, s_min_G is in its own lowest 5 %.
+    """
+    ok = np.isfinite(s_j) & np.isfinite(s_g)
+    s_j, s_g = s_j[ok], s_g[ok]
+    if len(s_j) < 3 or np.ptp(s_j) == 0 or np.ptp(s_g) == 0:
+        return False, float("nan")
+    rho = float(np.corrcoef(_rank(s_j), _rank(s_g))[0, 1])
+    at_min = s_g[int(np.argmin(s_j))]
+    return bool(s_j.min() < floor and rho >= 0.8 and at_min <= np.quantile(s_g, 0.05)), rho
+
+
+def check_witnesses(spec: Any, signals: Any, mask: np.ndarray | None) -> WitnessResult:
+    """Recompute the witnesses over ``mask`` (or all samples) and compare with the logs.
+
+    Raises:
+        WitnessError: the q signal is missing or not (N, nq).
+    """
+    from analysis.robot import batch_witnesses
+
+    robot = _robot()
+    q = np.asarray(signals.values.get(spec.q_signal))
+    if q.ndim != 2 or q.shape[1] != robot.nq:
+        raise WitnessError(f"signal '{spec.q_signal}' must be (N, {robot.nq}) configurations, got shape {q.shape}")
+    sel = np.ones(len(q), bool) if mask is None else mask.copy()
+    sel &= np.all(np.isfinite(q), axis=1)
+    if not sel.any():
+        raise WitnessError("no finite configuration samples in the window")
+    rec = batch_witnesses(robot, q[sel])
+    summary: dict[str, Any] = {"n": int(sel.sum()), "max_dev": {}, "tolerance": dict(spec.tolerance), "flagged": []}
+    metrics: list[tuple[str, float, str]] = []
+    for quantity, logged_name in spec.compare.items():
+        logged = np.asarray(signals.values[logged_name], dtype=float)[sel]
+        mine = np.asarray(rec[quantity], dtype=float)
+        diff = mine - logged
+        dev = np.linalg.norm(diff, axis=1) if diff.ndim == 2 else np.abs(diff)
+        dev = dev[np.isfinite(dev)]
+        worst = float(dev.max()) if len(dev) else float("nan")
+        summary["max_dev"][quantity] = worst
+        tol = spec.tolerance.get(quantity, spec.tolerance.get("default", 1e-6))
+        if not np.isfinite(worst) or worst > tol:
+            summary["flagged"].append(f"{quantity} (max deviation {worst:.3g} > {tol:.3g})")
+        metrics.append((f"witness_dev_{quantity}", worst, signals.units.get(logged_name, "")))
+    together, rho = collapse_together(np.asarray(rec["s_min_J"]), np.asarray(rec["s_min_G"]), spec.collapse_floor)
+    summary["collapse_together"] = together
+    summary["rank_correlation_J_G"] = rho
+    metrics.append(("witness_rank_corr_J_G", rho, "1"))
+    metrics.append(("witness_collapse_together", float(together), "1"))
+    return WitnessResult(n=int(sel.sum()), summary=summary, metrics=metrics)

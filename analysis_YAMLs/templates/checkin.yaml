@@ -1,0 +1,167 @@
+# The nightly check-in of the demo inspection mission: the example to copy.
+# Schema reference: docs/template.md. Every key is validated before any work starts.
+version: 1
+experiment: demo_inspection
+title: "Demo inspection pass: nightly check-in"
+
+runs:
+  path: logs/demo/inspection          # relative to the current directory
+  glob: "*.mcap"
+  metadata: breve_run                 # MCAP metadata record written by the recorder
+  variant_key: variant
+  seed_key: seed
+  regime_keys: [targeting]
+  incumbent: incumbent
+  demo_campaign: analysis_YAMLs/campaigns/demo.yaml   # generated into runs.path when it holds no logs
+
+alignment:
+  clock: /breve/state                 # the control-rate state is the common time base
+  method: previous                    # a value holds until the next sample
+  tolerance_s: 0.015
+
+signals:
+  # logged configuration, for recomputing the witnesses with Pinocchio
+  q:            {topic: /breve/state, field: q, unit: "rad", description: "[base position, base quaternion xyzw, arm joints]"}
+  # centre of mass of the whole system (base + arm): not the base
+  p_c:          {topic: /breve/com, field: p_c, unit: m}
+  p_c_ref:      {topic: /breve/com, field: p_c_ref, unit: m}
+  p_c_err:      {diff: [p_c, p_c_ref], description: "COM position error vector"}
+  p_c_err_norm: {norm: p_c_err, description: "COM position error |p_c - p_c_ref|"}
+  v_c:          {topic: /breve/com, field: v_c, unit: m/s}
+  v_c_ref:      {topic: /breve/com, field: v_c_ref, unit: m/s}
+  v_c_err:      {diff: [v_c, v_c_ref]}
+  v_c_err_norm: {norm: v_c_err, description: "COM velocity error |v_c - v_c_ref|"}
+  # the base (free-flyer body)
+  z_b:          {topic: /breve/base, field: z_b, unit: "1", description: "base attitude error versine 1 - cos(angle)"}
+  base_angle:   {topic: /breve/base, field: pointing_angle, unit: rad}
+  z_b_check:    {versine: base_angle, description: "z_b recomputed from the logged angle"}
+  omega_b:      {topic: /breve/base, field: omega_b, unit: rad/s}
+  omega_b_norm: {norm: omega_b}
+  # end effector (camera)
+  ee:           {topic: /breve/ee, field: position, unit: m}
+  ee_ref:       {topic: /breve/ee, field: position_ref, unit: m}
+  pe_vec:       {diff: [ee, ee_ref]}
+  pe:           {norm: pe_vec, description: "EE position error"}
+  reach:        {topic: /breve/ee, field: reach, unit: m, description: "shoulder to EE distance"}
+  camera_angle: {topic: /breve/ee, field: camera_angle, unit: rad}
+  in_fov:       {topic: /breve/ee, field: target_in_fov, unit: bool}
+  # witnesses (undamped maps) and what the damped sites did
+  s_min_J:      {topic: /breve/witness, field: s_min_j, unit: "1"}
+  s_min_G:      {topic: /breve/witness, field: s_min_g, unit: "1"}
+  cond_J:       {topic: /breve/witness, field: cond_j, unit: "1"}
+  lambda_J:     {topic: /breve/witness, field: lambda_j, unit: "1"}
+  lambda_G:     {topic: /breve/witness, field: lambda_g, unit: "1"}
+  tier:         {topic: /breve/witness, field: tier, unit: "1"}
+  # the mission phase is published at 10 Hz and on change: hold it
+  phase:        {topic: /breve/mission/phase, field: phase, align: previous, tolerance_s: 0.25, unit: "1"}
+
+windows:
+  operational: {signal: phase, equals: 1}
+  whole: {}
+
+metrics:
+  pe_p99:              {reducer: p99, signal: pe, window: operational, description: "EE position error, 99th percentile"}
+  pe_median:           {reducer: median, signal: pe, window: operational, description: "EE position error, median"}
+  pe_max:              {reducer: max, signal: pe, window: operational}
+  s_min_J_min:         {reducer: min, signal: s_min_J, window: operational, description: "closest approach to the J_oplus singularity"}
+  s_min_J_frac_below:  {reducer: frac_below, signal: s_min_J, window: operational, floor: 0.025, description: "fraction of the window below the 0.025 safety floor"}
+  s_min_J_longest_below_s: {reducer: longest_below_s, signal: s_min_J, window: operational, floor: 0.025, description: "longest sustained stretch below the safety floor"}
+  s_min_G_min:         {reducer: min, signal: s_min_G, window: operational}
+  s_min_G_p01:         {reducer: p1, signal: s_min_G, window: operational}
+  reach_p99:           {reducer: p99, signal: reach, window: operational, description: "shoulder to EE distance, 99th percentile"}
+  reach_max:           {reducer: max, signal: reach, window: operational}
+  coverage:            {reducer: coverage, signal: in_fov, window: operational, description: "fraction of the window with the target inside the camera's half field of view"}
+  camera_angle_p99:    {reducer: p99, signal: camera_angle, window: operational}
+  z_b_p99:             {reducer: p99, signal: z_b, window: operational, description: "base attitude versine, 99th percentile"}
+  z_b_max:             {reducer: max, signal: z_b, window: operational}
+  z_b_check_dev:       {reducer: max, signal: z_b_check, window: operational, description: "versine of the logged angle, to compare with z_b_max"}
+  p_c_err_p99:         {reducer: p99, signal: p_c_err_norm, window: operational, description: "COM position error, 99th percentile"}
+  v_c_err_p99:         {reducer: p99, signal: v_c_err_norm, window: operational, description: "COM velocity error, 99th percentile"}
+  omega_b_p99:         {reducer: p99, signal: omega_b_norm, window: operational}
+  lambda_G_mean:       {reducer: mean, signal: lambda_G, window: operational}
+  lambda_J_max:        {reducer: max, signal: lambda_J, window: operational}
+  hold_tier_frac:      {reducer: frac_above, signal: tier, window: operational, floor: 1.5, description: "fraction of the window holding the last good J_oplus inverse"}
+  operational_s:       {reducer: duration_s, signal: pe, window: operational}
+
+witnesses:
+  q: q
+  compare: {p_c: p_c, s_min_J: s_min_J, s_min_G: s_min_G}
+  tolerance: 1.0e-6
+  collapse_floor: 0.025
+  window: operational
+
+figures:
+  com_position_error:
+    kind: overlay
+    signal: p_c_err_norm
+    title: "COM position error |p_c - p_c_ref| (system centre of mass, base + arm)"
+    ylabel: "COM position error [m]"
+    yscale: linear
+    shade: operational
+  com_velocity_error:
+    kind: overlay
+    signal: v_c_err_norm
+    title: "COM velocity error |v_c - v_c_ref|"
+    ylabel: "COM velocity error [m/s]"
+    yscale: linear
+    shade: operational
+  s_min_G:
+    kind: overlay
+    signal: s_min_G
+    title: "Singularity witness s_min(Gamma), undamped"
+    ylabel: "s_min(Gamma) [-]"
+    yscale: log
+    shade: operational
+    hlines: [{y: 0.05, label: "Gamma onset floor 0.05 (incumbent)"}, {y: 0.02, label: "onset floor 0.020 (low_onset)"}]
+  s_min_J:
+    kind: overlay
+    signal: s_min_J
+    title: "Singularity witness s_min(J_oplus), undamped"
+    ylabel: "s_min(J_oplus) [-]"
+    yscale: log
+    shade: operational
+    hlines: [{y: 0.025, label: "safety floor 0.025"}]
+  ee_position_error:
+    kind: overlay
+    signal: pe
+    title: "EE position error"
+    ylabel: "EE position error [m]"
+    yscale: linear
+    shade: operational
+  reach:
+    kind: overlay
+    signal: reach
+    title: "Reach: shoulder to EE distance"
+    ylabel: "reach [m]"
+    yscale: linear
+    shade: operational
+
+outputs:
+  root: logs
+  summary: [pe_p99, pe_median, s_min_J_min, s_min_J_frac_below, s_min_G_min, reach_p99, coverage, z_b_p99]
+
+claims:
+  - id: low_onset_beats_incumbent
+    description: "Lowering the Gamma onset floor 0.05 -> 0.020 improves EE tracking with camera targeting ON"
+    candidate: low_onset
+    incumbent: incumbent
+    regime: {targeting: "on"}
+    improves:
+      - {metric: pe_p99, direction: lower}
+      - {metric: pe_median, direction: lower}
+    gates:
+      - {metric: s_min_J_frac_below, op: "<=", value: 0.05}
+      - {metric: coverage, op: ">=", value: 0.99}
+      - {metric: reach_p99, op: "<=", value: 0.48}
+      - {metric: z_b_p99, op: "<=", relative: 1.5}
+    evidence: {min_samples: 1000, confidence: 0.95, bootstrap: 2000}
+  - id: low_onset_on_off_proxy
+    description: "The same change, argued for targeting ON from the targeting-OFF runs (a proxy)"
+    candidate: low_onset_off
+    incumbent: incumbent_off
+    regime: {targeting: "on"}
+    improves:
+      - {metric: s_min_J_frac_below, direction: lower}
+    gates:
+      - {metric: s_min_J_frac_below, op: "<=", value: 0.05}
+    evidence: {min_samples: 1000}
