@@ -39,9 +39,11 @@ class TexSafe(str):
 
 
 # Characters special to TeX or turned into ligatures/odd glyphs by OT1 roman fonts. They
-# are printed as typewriter glyphs by code (\brevechar{n} = {\ttfamily\char n}), which
+# are printed as upright typewriter glyphs by code (\brevechar{n}, defined in report.tex.j2), which
 # copy out of the PDF as the literal ASCII character.
-_TT_CHARS = {c: f"\\brevechar{{{ord(c)}}}" for c in "\\{}$&%#_^~<>|\"'`"}
+_TT_CHARS = {c: f"\\brevechar{{{ord(c)}}}" for c in "\\{}$&%#_^~<>|\""}
+# cmtt's 39 and 96 are curly quotes; 13 and 18 are the straight quote and the grave (as upquote)
+_TT_CHARS.update({"'": "\\brevechar{13}", "`": "\\brevechar{18}"})
 _TT_CHARS["-"] = "-{}"  # stop -- and --- ligatures
 _TEXT_SYMBOLS = {"\u00b5": "\\ensuremath{\\mu}", "\u00b0": "\\ensuremath{^\\circ}",
                  "\u00d7": "\\ensuremath{\\times}", "\u00b1": "\\ensuremath{\\pm}",

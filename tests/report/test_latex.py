@@ -1,6 +1,7 @@
 """The LaTeX report: layout, content, escaping of hostile strings, a real PDF compile."""
 from __future__ import annotations
 
+import json
 import re
 import shutil
 import subprocess
@@ -19,6 +20,7 @@ from analysis.report.render import tex_escape
 from .conftest import BASE_VARIANTS
 
 HOSTILE = r"\input{/etc/passwd} $x_1$ & 50% #1 {a} ~b ^c \\d"
+ASCII = "".join(chr(c) for c in range(32, 127)) + " a--b---c ``x'' <<y>> !` ?`"
 HAVE_TEX = shutil.which("latexmk") is not None and shutil.which("pdftotext") is not None
 
 
@@ -88,6 +90,7 @@ def test_escape_leaves_no_live_command(text: str) -> None:
 def test_hostile_variant_compiles_literally_and_failed_compile_keeps_pdf(make_checkin, tmp_path: Path) -> None:
     variants = {"incumbent": BASE_VARIANTS["incumbent"], HOSTILE: BASE_VARIANTS["low_onset"]}
     claims = ("claims:\n  - id: hostile\n    candidate: '" + HOSTILE.replace("'", "''") + "'\n"
+              f"    description: {json.dumps(ASCII)}\n"
               "    regime: {targeting: on}\n    improves: [{metric: pe_p99, direction: lower}]\n"
               "    gates: [{metric: coverage, op: '>=', value: 0.99}]\n")
     folder = make_checkin(variants=variants, claims=claims)
@@ -96,6 +99,8 @@ def test_hostile_variant_compiles_literally_and_failed_compile_keeps_pdf(make_ch
     assert "\\input{" not in tex and "/etc/passwd" in tex
     text = subprocess.run(["pdftotext", "-raw", str(res.pdf_path), "-"], capture_output=True, text=True, check=True).stdout
     assert HOSTILE in text
+    # every printable ASCII character comes out of the PDF as itself (lines may break anywhere)
+    assert "".join(ASCII.split()) in "".join(text.split())
     assert "root:" not in text  # /etc/passwd was not read
     good = res.pdf_path.read_bytes()
     # a broken .tex: the compile fails with the first '!' line, the good PDF stays
