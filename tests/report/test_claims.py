@@ -209,3 +209,16 @@ def test_template_naming_a_claims_file_uses_the_checkins_copy(make_checkin) -> N
     (folder / "claims.yaml").write_text(CLAIMS_YAML)
     verdicts = _by_id(adjudicate(folder))
     assert verdicts["low_onset_beats_incumbent"].verdict == REJECT and len(verdicts) == 4
+
+
+def test_two_concurrent_adjudications_lose_no_entry(checkin_dir: Path) -> None:
+    import subprocess
+    import sys
+
+    code = "import sys; from pathlib import Path; from analysis.report.claims import adjudicate; adjudicate(Path(sys.argv[1]))"
+    procs = [subprocess.Popen([sys.executable, "-c", code, str(checkin_dir)]) for _ in range(2)]
+    assert [p.wait(timeout=60) for p in procs] == [0, 0]
+    day = checkin_dir.parents[2]
+    md = (day / "CLAIMS.md").read_text()
+    assert md.count("`low_onset_beats_incumbent`: **REJECT**") == 2 and md.count("# Claims ledger") == 1
+    assert len((day / "claims.jsonl").read_text().splitlines()) == 8

@@ -167,3 +167,18 @@ def test_checkin_loader_is_used_for_wiki_numbers(checkin_dir: Path) -> None:
     c = load_checkin(checkin_dir)
     assert c.mean("low_onset", "pe_p99") == pytest.approx(0.107)
     assert c.variants[0] == "incumbent"
+
+
+def test_hostile_variant_name_cannot_break_the_block(make_checkin, tmp_path: Path) -> None:
+    from .conftest import BASE_VARIANTS
+
+    evil = "a|b <!-- evidence:end --> `x`"
+    folder = make_checkin(variants={"incumbent": BASE_VARIANTS["incumbent"], evil: BASE_VARIANTS["low_onset"]},
+                          claims="claims: []\n")
+    wiki = _wiki(tmp_path, "# P\n<!-- evidence:begin id=x metrics=pe_p99,coverage -->\n<!-- evidence:end -->\ntail\n")
+    place(folder, wiki_dir=wiki)
+    text = (wiki / "concepts" / "onset.md").read_text()
+    blocks = parse_page(wiki / "concepts" / "onset.md", text)
+    assert len(blocks) == 1 and text.endswith("<!-- evidence:end -->\ntail\n")
+    assert "| `pe_p99` | m | 0.178 | 0.107 |" in text
+    assert check_wiki(wiki) == []
