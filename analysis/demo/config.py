@@ -71,6 +71,16 @@ class Campaign:
     base: dict[str, Any]                       # flat
     variants: dict[str, dict[str, Any]]        # name -> flat overrides
 
+    @property
+    def duration(self) -> float:
+        """The base mission length, s (``mission.duration``)."""
+        return float(self.base["mission.duration"])
+
+    @property
+    def rate(self) -> float:
+        """The base control and log rate, Hz (``mission.rate``)."""
+        return float(self.base["mission.rate"])
+
     def params(self, variant: str) -> dict[str, Any]:
         return {**self.base, **self.variants[variant]}
 

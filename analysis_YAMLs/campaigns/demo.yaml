@@ -45,8 +45,8 @@ variants:
     controller.base.gamma_regularization.floor: 0.030
   floor_0p010:
     controller.base.gamma_regularization.floor: 0.010
-  incumbent_damping_1em3:
-    controller.base.gamma_regularization.damping: 1.0e-3
+  floor_0p070:
+    controller.base.gamma_regularization.floor: 0.070
   low_onset_damping_1em3:
     controller.base.gamma_regularization.floor: 0.020
     controller.base.gamma_regularization.damping: 1.0e-3
