@@ -408,7 +408,13 @@ def _join_sequences(values: list[bytes], dtype: np.dtype) -> np.ndarray:
     lens = np.fromiter(map(len, values), np.int64, len(values)) // wire.itemsize
     if (lens == lens[0]).all():
         return flat.reshape(len(values), int(lens[0]))
-    return _obj1d(np.split(flat, np.cumsum(lens)[:-1]))
+    ends = np.cumsum(lens).tolist()
+    out = np.empty(len(values), dtype=object)
+    lo = 0
+    for i, hi in enumerate(ends):  # views of one array: much cheaper than np.split
+        out[i] = flat[lo:hi]
+        lo = hi
+    return out
 
 
 def finish_column(values: list, leaf: Leaf, kind: str) -> np.ndarray:
@@ -428,7 +434,12 @@ def finish_column(values: list, leaf: Leaf, kind: str) -> np.ndarray:
             for i, v in enumerate(values):
                 out[i, :] = v
             return out
-        return _obj1d([_obj1d(v) for v in values])
+        out = np.empty(len(values), dtype=object)
+        for i, v in enumerate(values):
+            row = np.empty(len(v), dtype=object)
+            row[:] = v  # a list of str: element-wise, never broadcast
+            out[i] = row
+        return out
     rows = [_to_array(v, leaf.dtype) for v in values]
     if not rows:
         return np.empty((0,) + leaf.shape, dtype=leaf.dtype)

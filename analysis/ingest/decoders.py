@@ -74,8 +74,9 @@ class Ros2Decoder:
         for sl, little in self._endian_runs(buf, starts, lens):
             if self.fast:
                 n = sl.stop - sl.start
-                if st["row"] + n > st["total"]:
-                    raise CdrError("more messages than the index counted")
+                if st["row"] + n > st["total"]:  # a repaired index found more: grow
+                    st["total"] = max(2 * st["total"], st["row"] + n)
+                    st["out"] = {k: _grown(v, st["total"]) for k, v in st["out"].items()}
                 self.dec.fill(st["out"], st["row"], buf, starts[sl] + 4, lens[sl] - 4, little)
                 st["row"] += n
             else:
@@ -89,6 +90,12 @@ class Ros2Decoder:
 
     def decode(self, batches: Iterable[Batch], total: int, keys: list[str] | None) -> dict[str, np.ndarray]:
         return _decode_all(self, batches, total, keys)
+
+
+def _grown(a: np.ndarray, n: int) -> np.ndarray:
+    out = np.empty((n,) + a.shape[1:], a.dtype)
+    out[: len(a)] = a
+    return out
 
 
 def _decode_all(dec: Any, batches: Iterable[Batch], total: int, keys: list[str] | None) -> dict[str, np.ndarray]:

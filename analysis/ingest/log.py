@@ -205,6 +205,38 @@ class Log:
         return out
 
     # ------------------------------------------------------------------ decoding
+    def _locate(self, fh: Any, ref: sc.ChunkRef, cids: list[int], found: list[Damage]) -> dict | None:
+        """Read one chunk and find the messages of ``cids`` in it: {cid: located, -1: buffer}.
+
+        A bad chunk (CRC, decompression) is damage and None. A wrong message index (it has no
+        CRC) over an intact chunk is repaired by parsing the chunk's records instead.
+        """
+        try:
+            buf = sc.read_chunk(fh, ref)
+        except sc.ChunkError as err:
+            self._bad_chunks.add(ref.offset)
+            found.append(self._chunk_damage(ref, err))
+            return None
+        try:
+            out: dict = {c: sc.locate_messages(buf, ref.index[c][0], c) for c in cids}
+        except sc._Bad as err:
+            try:
+                fresh = sc.parse_records(buf)
+            except sc._Bad as err2:
+                self._bad_chunks.add(ref.offset)
+                found.append(self._chunk_damage(ref, err2))
+                return None
+            found.append(Damage(
+                "index", ref.offset,
+                f"message index of the chunk at byte {ref.offset} is wrong ({err}); "
+                "its messages were found by reading the chunk itself",
+            ))
+            ref.index = fresh
+            empty = np.zeros(0, np.int64)
+            out = {c: sc.locate_messages(buf, fresh[c][0], c) if c in fresh else (empty, empty, empty) for c in cids}
+        out[-1] = buf
+        return out
+
     def _chunk_damage(self, ref: sc.ChunkRef, err: Exception) -> Damage:
         idx = ref.index or {}
         topics = tuple(sorted(self._scan.channels[c].topic for c in idx if c in self._scan.channels))
@@ -231,13 +263,10 @@ class Log:
                 cids = [c for c in topic_of if ref.index and c in ref.index]
                 if not cids or ref.offset in self._bad_chunks:
                     continue
-                try:
-                    buf = sc.read_chunk(fh, ref)
-                    located = {c: sc.locate_messages(buf, ref.index[c][0], c) for c in cids}
-                except (sc.ChunkError, sc._Bad) as err:
-                    self._bad_chunks.add(ref.offset)
-                    found.append(self._chunk_damage(ref, err))
+                located = self._locate(fh, ref, cids, found)
+                if located is None:
                     continue
+                buf = located.pop(-1)
                 for c, (starts, lens, tm) in located.items():
                     t = topic_of[c]
                     try:
@@ -362,15 +391,9 @@ class Log:
         found: list[Damage] = []
         try:
             for ref in self._scan.chunks:
-                if ref.offset in self._bad_chunks:
+                if ref.offset in self._bad_chunks or not ref.index:
                     continue
-                try:
-                    buf = sc.read_chunk(fh, ref)
-                    for cid, (offs, _) in (ref.index or {}).items():
-                        sc.locate_messages(buf, offs, cid)
-                except (sc.ChunkError, sc._Bad) as err:
-                    self._bad_chunks.add(ref.offset)
-                    found.append(self._chunk_damage(ref, err))
+                self._locate(fh, ref, list(ref.index), found)
         finally:
             fh.close()
         self._record(found)

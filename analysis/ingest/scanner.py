@@ -279,6 +279,9 @@ def locate_messages(buf: bytes, offsets: np.ndarray, channel_id: int) -> tuple[n
     lens = rec_len - 22
     if (lens < 0).any() or int((starts + lens).max()) > len(arr):
         raise _Bad("a message runs past the end of its chunk")
+    # message indexes carry no CRC: a corrupted offset can point at another message
+    if n > 1 and (starts[:-1] + lens[:-1] > offsets[1:]).any():
+        raise _Bad("message index lists overlapping or repeated messages")
     return starts, lens, log_time
 
 

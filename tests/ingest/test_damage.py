@@ -195,3 +195,21 @@ def test_copy_is_equal(counter_log: Path, tmp_path: Path) -> None:
     b = open_log(cp, cache_dir=False).arrays("/slow")
     for k in a:
         np.testing.assert_array_equal(a[k], b[k])
+
+
+def test_wrong_message_index_is_repaired_from_the_chunk(counter_log: Path, tmp_path: Path) -> None:
+    """Message indexes have no CRC: a corrupted offset must not duplicate or drop a message."""
+    chunks = _chunks(counter_log)
+    c = chunks[2]
+    data = bytearray(counter_log.read_bytes())
+    mi = c.message_index_offsets[1]  # /counter is channel 1
+    # record: opcode, length u64, channel u16, records-length u32, then (log_time, offset) pairs
+    first_off = data[mi + 15 + 8:mi + 15 + 16]
+    data[mi + 15 + 16 + 8:mi + 15 + 32] = first_off  # entry 1 now points at entry 0's message
+    bad = tmp_path / "badindex.mcap"
+    bad.write_bytes(bytes(data))
+    log = open_log(bad, cache_dir=False)
+    with pytest.warns(DamageWarning, match="message index"):
+        a = log.arrays("/counter")
+    np.testing.assert_array_equal(a["index"], np.arange(2000))
+    assert [d.kind for d in log.damage] == ["index"] and log.damage[0].offset == c.chunk_start_offset
