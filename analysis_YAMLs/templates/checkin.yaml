@@ -141,27 +141,45 @@ outputs:
   summary: [pe_p99, pe_median, s_min_J_min, s_min_J_frac_below, s_min_G_min, reach_p99, coverage, z_b_p99]
 
 claims:
+  # The reference case (DESIGN.md): a lower Gamma onset floor looks like a tracking win.
   - id: low_onset_beats_incumbent
     description: "Lowering the Gamma onset floor 0.05 -> 0.020 improves EE tracking with camera targeting ON"
     candidate: low_onset
     incumbent: incumbent
     regime: {targeting: "on"}
     improves:
-      - {metric: pe_p99, direction: lower}
       - {metric: pe_median, direction: lower}
     gates:
-      - {metric: s_min_J_frac_below, op: "<=", value: 0.05}
+      - {metric: s_min_J_frac_below, op: "<=", value: 0.05}     # at most 5 % of the window below the 0.025 safety floor
+      - {metric: s_min_J_min, op: ">=", value: 0.0025}          # never closer than a tenth of the safety floor
       - {metric: coverage, op: ">=", value: 0.99}
-      - {metric: reach_p99, op: "<=", value: 0.48}
-      - {metric: z_b_p99, op: "<=", relative: 1.5}
-    evidence: {min_samples: 1000, confidence: 0.95, bootstrap: 2000}
+      - {metric: reach_p99, op: "<=", value: 0.45}              # 90 % of the arm's 0.5 m reach
+      - {metric: z_b_p99, op: "<=", relative: 1.5}              # base attitude error at most 1.5x the incumbent's
+    evidence: {min_samples: 500, confidence: 0.95, bootstrap: 2000}
+  # The same change argued for targeting ON from targeting-OFF runs: never judged on a proxy.
   - id: low_onset_on_off_proxy
-    description: "The same change, argued for targeting ON from the targeting-OFF runs (a proxy)"
+    description: "The low onset is safe for targeting ON because it is safe with targeting OFF"
     candidate: low_onset_off
     incumbent: incumbent_off
     regime: {targeting: "on"}
     improves:
-      - {metric: s_min_J_frac_below, direction: lower}
+      - {metric: pe_median, direction: lower}
     gates:
       - {metric: s_min_J_frac_below, op: "<=", value: 0.05}
-    evidence: {min_samples: 1000}
+      - {metric: s_min_J_min, op: ">=", value: 0.0025}
+    evidence: {min_samples: 500}
+  # What the targeting-OFF runs can honestly support: the low onset in the regime they flew.
+  - id: low_onset_off_tracking
+    description: "With targeting OFF, the low onset improves EE tracking without giving up conditioning"
+    candidate: low_onset_off
+    incumbent: incumbent_off
+    regime: {targeting: "off"}
+    improves:
+      - {metric: pe_median, direction: lower}
+      - {metric: p_c_err_p99, direction: lower}
+    gates:
+      - {metric: s_min_J_frac_below, op: "<=", value: 0.05}
+      - {metric: s_min_J_min, op: ">=", value: 0.0025}
+      - {metric: reach_p99, op: "<=", value: 0.49}
+      - {metric: z_b_p99, op: "<=", relative: 1.5}
+    evidence: {min_samples: 500}
