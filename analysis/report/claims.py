@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 
 from analysis.errors import CheckinError
-from analysis.fsutil import append_locked, atomic_write_text
+from analysis.fsutil import append_locked, atomic_write_text, file_lock
 from analysis.provenance import REPO_ROOT, now_iso, stamp
 from analysis.report.checkin_data import Checkin, load_checkin, normalise_regime_value
 from analysis.report.render import md_environment, render
@@ -178,7 +178,11 @@ class _Context:
 
 
 def _run_regime_value(run: dict[str, Any], key: str) -> str | None:
-    value = run.get(key, (run.get("params") or {}).get(key))
+    """The run's value of a regime key: the runs.json record's own key (``targeting``), else its
+    ``regime`` map, else its params."""
+    params = run.get("params") or {}
+    sources = [run.get(key), (run.get("regime") or {}).get(key), params.get(key), params.get(f"mission.{key}")]
+    value = next((v for v in sources if v is not None), None)
     return None if value is None else normalise_regime_value(value)
 
 
@@ -465,12 +469,15 @@ def adjudicate(checkin_dir: Path, *, claims_file: Path | None = None) -> list[Ve
     day = checkin.day_dir
     if verdicts:
         entry = render(md_environment(), "claims_entry.md.j2", meta=meta, verdicts=verdicts, rule=RULE)
-        ledger = day / "CLAIMS.md"
-        if not ledger.exists() or ledger.stat().st_size == 0:
-            entry = render(md_environment(), "claims_header.md.j2", day=day.name, rule=RULE) + entry
-        append_locked(ledger, entry)
         lines = "".join(json.dumps({**meta, **v.to_dict()}, sort_keys=True) + "\n" for v in verdicts)
-        append_locked(day / "claims.jsonl", lines)
+        ledger = day / "CLAIMS.md"
+        # one adjudication at a time per day: the header goes in once, and the two ledgers
+        # receive entries in the same order (append_locked also locks each file itself)
+        with file_lock(day / ".claims.lock"):
+            if not ledger.exists() or ledger.stat().st_size == 0:
+                entry = render(md_environment(), "claims_header.md.j2", day=day.name, rule=RULE) + entry
+            append_locked(ledger, entry)
+            append_locked(day / "claims.jsonl", lines)
     doc = {**meta, "verdicts": [v.to_dict() for v in verdicts]}
     atomic_write_text(checkin.path / "verdicts.json", json.dumps(doc, indent=1, sort_keys=True) + "\n")
     return verdicts

@@ -85,6 +85,16 @@ def _variant_rows(checkin: Checkin) -> list[dict[str, Any]]:
     return rows
 
 
+def _mission(checkin: Checkin) -> dict[str, Any]:
+    """The mission every variant flew: its id(s) and the ``mission.*`` parameters they share."""
+    ids = sorted({str(r["mission_id"]) for r in checkin.runs if r.get("mission_id")})
+    shared: dict[str, Any] | None = None
+    for run in checkin.runs:
+        mission = {k: v for k, v in (run.get("params") or {}).items() if k.startswith("mission.")}
+        shared = mission if shared is None else {k: v for k, v in shared.items() if mission.get(k) == v}
+    return {"ids": ids, "params": [f"{k.removeprefix('mission.')} = {v}" for k, v in sorted((shared or {}).items())]}
+
+
 def _change(value: float | None, ref: float | None) -> TexSafe:
     if value is None or ref is None:
         return TexSafe("--")
@@ -148,6 +158,7 @@ def build_context(checkin: Checkin, verdicts: list[dict[str, Any]], recorded: bo
     return {
         "experiment": checkin.experiment, "checkin_id": checkin.checkin_id, "day": checkin.day_dir.name,
         "incumbent": checkin.incumbent, "started": m.get("started"), "finished": m.get("finished"),
+        "title": m.get("title") or checkin.experiment, "mission": _mission(checkin),
         "variants": _variant_rows(checkin), "tables": _metric_tables(checkin),
         "figures": [{"name": name, "file": TexSafe(file)} for name, file in figure_files],  # file: [A-Za-z0-9-] only
         "claims": _claims(verdicts), "claims_recorded": recorded,

@@ -195,7 +195,8 @@ def make_checkin(tmp_path: Path, figure_files: list[tuple[str, Path, Path]]) -> 
                 log.write_bytes(f"fake mcap {run}".encode())
                 runs.append({
                     "run": run, "variant": variant, "seed": seed, "targeting": spec["targeting"],
-                    "params": spec.get("params", {}), "log": str(log), "sha256": sha256_file(log),
+                    "regime": {"targeting": spec["targeting"]}, "mission_id": "breve_inspection_pass_v1",
+                    "params": {"mission.duration": 60.0, **spec.get("params", {})}, "log": str(log), "sha256": sha256_file(log),
                     "status": "ok", "reasons": [], "damage": [],
                     "witness_check": {"max_dev_s_min_J": 2e-9, "max_dev_s_min_G": 3e-9, "tolerance": 1e-6,
                                       "flagged": False,

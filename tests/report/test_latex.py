@@ -31,6 +31,7 @@ def test_report_layout_and_content(checkin_dir: Path) -> None:
     assert res.pdf_path is None and "not requested" in res.pdf_skipped_reason
     tex = res.tex_path.read_text()
     assert "\\toprule" in tex and "\\usepackage{booktabs}" in tex
+    assert "breve\\brevechar{95}inspection\\brevechar{95}pass\\brevechar{95}v1" in tex and "duration = 60.0" in tex
     # the figure PDFs sit beside the .tex, byte-identical, and are included
     for name in ("s_min_J_overlay", "tracking_overlay"):
         copied = next(res.tex_path.parent.glob(f"fig*-{name.replace('_', '-')}.pdf"))
