@@ -172,7 +172,7 @@ def provenance(checkin: Checkin, checkin_ref: str) -> dict[str, Any]:
     m = checkin.manifest
     return {
         "checkin": checkin_ref, "checkin_id": checkin.checkin_id, "experiment": checkin.experiment,
-        "date": checkin.day_dir.name, "finished": str(m.get("finished") or ""),
+        "date": str(m.get("date") or checkin.day_dir.name), "finished": str(m.get("finished") or ""),
         "template": {"path": m["template"].get("path"), "sha256": m["template"].get("sha256")},
         "logs": [{"run": x.get("run"), "variant": x.get("variant"), "sha256": x.get("sha256")} for x in m.get("logs", [])],
         "git_commit": m.get("git_commit"), "tool_version": m.get("tool_version"),

@@ -38,7 +38,8 @@ from analysis.report.render import TexSafe, render, tex_environment, tex_num, te
 COMPILE_TIMEOUT_S = 180.0
 #: Non-incumbent variants per metrics table (the incumbent column repeats in each).
 VARIANTS_PER_TABLE = 3
-LATEXMK = ("latexmk", "-pdf", "-interaction=nonstopmode", "-halt-on-error", "-no-shell-escape",
+#: -norc: no latexmkrc (perl) from the user's home or the folder is run
+LATEXMK = ("latexmk", "-norc", "-pdf", "-interaction=nonstopmode", "-halt-on-error", "-no-shell-escape",
            "-file-line-error", "report.tex")
 
 
@@ -233,7 +234,8 @@ def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
     """Write ``report.tex`` (and compile ``report.pdf``) for a check-in.
 
     Uses ``verdicts.json`` when the claims were adjudicated, else adjudicates in memory
-    (nothing is appended to CLAIMS.md; the report says so).
+    (nothing is appended to CLAIMS.md; the report says so). Claims that cannot be read do
+    not stop the report: it says why in the claims section.
 
     Args:
         checkin_dir: the folder holding the check-in's manifest.json.
@@ -247,12 +249,16 @@ def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
     """
     checkin = load_checkin(checkin_dir)
     recorded = checkin.verdicts is not None
+    claims_error = None
     if recorded:
         verdicts = list(checkin.verdicts or [])
     else:
         from analysis.report.claims import evaluate
 
-        verdicts = [v.to_dict() for v in evaluate(checkin)]
+        try:
+            verdicts = [v.to_dict() for v in evaluate(checkin)]
+        except CheckinError as err:  # the report still shows the metrics and figures
+            verdicts, claims_error = [], str(err)
     out_dir = report_dir(checkin)
     figure_files: list[tuple[str, str]] = []
     assets: list[Path] = []
@@ -264,6 +270,7 @@ def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
         figure_files.append((fig.name, dest.name))
         assets.append(dest)
     context = build_context(checkin, verdicts, recorded, figure_files)
+    context["claims_error"] = claims_error
     tex = render(tex_environment(), "report.tex.j2", **context)
     tex_path = atomic_write_text(out_dir / "report.tex", tex)
     if not pdf:

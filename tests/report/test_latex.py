@@ -110,3 +110,11 @@ def test_hostile_variant_compiles_literally_and_failed_compile_keeps_pdf(make_ch
         compile_pdf(res.tex_path, sorted(res.tex_path.parent.glob("fig*.pdf")))
     assert res.pdf_path.read_bytes() == good
     assert not list(res.tex_path.parent.glob(".compile-*"))
+
+
+def test_unreadable_claims_do_not_stop_the_report(make_checkin) -> None:
+    folder = make_checkin(claims="claims:\n  - id: bad\n    candidate: low_onset\n    regime: {targeting: on}\n    gates: [{metric: no_such_metric, op: '<=', value: 1}]\n")
+    res = write_report(folder, pdf=False)
+    tex = res.tex_path.read_text()
+    assert "The claims could not be read" in tex and "no\\brevechar{95}such\\brevechar{95}metric" in tex
+    assert "\\toprule" in tex
