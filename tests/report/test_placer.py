@@ -182,3 +182,16 @@ def test_hostile_variant_name_cannot_break_the_block(make_checkin, tmp_path: Pat
     assert len(blocks) == 1 and text.endswith("<!-- evidence:end -->\ntail\n")
     assert "| `pe_p99` | m | 0.178 | 0.107 |" in text
     assert check_wiki(wiki) == []
+
+
+def test_pinned_check_leaves_other_experiments_blocks_to_their_own_checkin(make_checkin, tmp_path: Path) -> None:
+    a = make_checkin()
+    b = make_checkin(experiment="other", checkin_id="checkin_PM0200")
+    adjudicate(a)
+    page = PAGE.replace("claims=low_onset_beats_incumbent -->", "claims=low_onset_beats_incumbent experiment=demo -->")
+    page += "\n<!-- evidence:begin id=o metrics=pe_p99 experiment=other -->\n<!-- evidence:end -->\n"
+    wiki = _wiki(tmp_path, page)
+    place(a, wiki_dir=wiki)
+    res_b = place(b, wiki_dir=wiki)
+    assert res_b.blocks == ["concepts/onset.md#o"]
+    assert check_wiki(wiki, checkin_dir=b) == [] and check_wiki(wiki, checkin_dir=a) == []
