@@ -74,7 +74,7 @@ metrics:
   camera_angle_p99:    {reducer: p99, signal: camera_angle, window: operational}
   z_b_p99:             {reducer: p99, signal: z_b, window: operational, description: "base attitude versine, 99th percentile"}
   z_b_max:             {reducer: max, signal: z_b, window: operational}
-  z_b_check_dev:       {reducer: max, signal: z_b_check, window: operational, description: "versine of the logged angle, to compare with z_b_max"}
+  z_b_check_max:       {reducer: max, signal: z_b_check, window: operational, description: "versine of the logged angle, to compare with z_b_max"}
   p_c_err_p99:         {reducer: p99, signal: p_c_err_norm, window: operational, description: "COM position error, 99th percentile"}
   v_c_err_p99:         {reducer: p99, signal: v_c_err_norm, window: operational, description: "COM velocity error, 99th percentile"}
   omega_b_p99:         {reducer: p99, signal: omega_b_norm, window: operational}
