@@ -132,21 +132,17 @@ def rosbags_baseline(path: Path, topics: list[str], subset: int) -> float:
     return len(raws) / (time.perf_counter() - t0)
 
 
-def rosbags_deserialize_only(path: Path, topics: list[str], subset: int, repeats: int) -> float:
-    store = _typestore(path)
-    raws = _raw(path, topics, subset)
+def general_pairs(path: Path, topics: list[str], subset: int, repeats: int) -> dict[str, float]:
+    """Our general path vs rosbags ``deserialize_cdr`` on the same payloads, alternating runs.
 
-    def run() -> None:
-        for _, typ, data in raws:
-            store.deserialize_cdr(data, typ)
-    return len(raws) / median_time(run, repeats)
-
-
-def general_ours(path: Path, topics: list[str], repeats: int) -> float:
-    """msg/s of our general path alone: decode from already decompressed chunks."""
+    Ours: decode already decompressed chunks into finished columns. rosbags: deserialize each
+    payload (read beforehand) into its message object, no columns built (in its favour).
+    """
     from analysis.ingest import open_log
     from analysis.ingest import scanner as sc
 
+    store = _typestore(path)
+    raws = _raw(path, topics, subset)
     log = open_log(path, cache_dir=False)
     fh = sc.open_file(str(path))
     bufs = []
@@ -160,14 +156,25 @@ def general_ours(path: Path, topics: list[str], repeats: int) -> float:
     fh.close()
     total = sum(len(s) for _, _, s, _ in bufs)
 
-    def run() -> None:
+    def ours() -> None:
         decs = {t: log.decoder(t) for t in topics}
         st = {t: decs[t].start(0, None) for t in topics}
         for t, buf, s, n in bufs:
             decs[t].feed(st[t], buf, s, n)
         for t in topics:
             decs[t].finish(st[t])
-    return total / median_time(run, repeats)
+
+    def rosbags() -> None:
+        for _, typ, data in raws:
+            store.deserialize_cdr(data, typ)
+
+    pairs = [(median_time(ours, 1), median_time(rosbags, 1)) for _ in range(repeats)]
+    return {
+        "messages": total,
+        "ours_msg_s": total / statistics.median(p[0] for p in pairs),
+        "rosbags_deserialize_msg_s": len(raws) / statistics.median(p[1] for p in pairs),
+        "ratio": statistics.median((total / a) / (len(raws) / b) for a, b in pairs),
+    }
 
 
 MEM_SNIPPET = r"""
@@ -210,12 +217,15 @@ def main() -> None:
         log = open_log(path, cache_dir=False)
         fixed = [c.topic for c in log.channels if log.decoder(c.topic).fast]
         n_fixed = sum(c.count for c in log.channels if c.topic in fixed)
-        t_ours = median_time(ours(path, fixed), args.repeats)
-        t_floor = median_time(floor(path), args.repeats)
+        # ours and the floor alternate, so each pair sees the same load on this shared machine
+        run_ours, run_floor = ours(path, fixed), floor(path)
+        pairs = [(median_time(run_ours, 1), median_time(run_floor, 1)) for _ in range(args.repeats)]
+        t_ours = statistics.median(p[0] for p in pairs)
+        t_floor = statistics.median(p[1] for p in pairs)
         r = {
             "fixed_topics": len(fixed), "fixed_messages": n_fixed,
             "ours_s": t_ours, "ours_msg_s": n_fixed / t_ours,
-            "floor_s": t_floor, "ours_over_floor": t_ours / t_floor,
+            "floor_s": t_floor, "ours_over_floor": statistics.median(a / b for a, b in pairs),
         }
         r["mcap_ros2_msg_s"] = mcap_ros2_baseline(path, fixed, args.subset)
         r["rosbags_msg_s"] = rosbags_baseline(path, fixed, args.subset)
@@ -226,9 +236,7 @@ def main() -> None:
         r["memory"]["rss_over_decoded"] = r["memory"]["rss_growth"] / r["memory"]["decoded"]
         res[name] = r
     general = ["/bench/varlen", "/breve/mission/phase"]
-    g_ours = general_ours(MULTI, general, args.repeats)
-    g_rb = rosbags_deserialize_only(MULTI, general, args.subset, args.repeats)
-    res["general"] = {"topics": general, "ours_msg_s": g_ours, "rosbags_deserialize_msg_s": g_rb, "ratio": g_ours / g_rb}
+    res["general"] = {"topics": general, **general_pairs(MULTI, general, args.subset, args.repeats)}
     print(json.dumps(res, indent=2))
 
 

@@ -20,6 +20,7 @@ Empty sequences are not aligned (as Fast-CDR, rosbags and mcap-ros2-support do).
 """
 from __future__ import annotations
 
+import re
 import struct
 from dataclasses import dataclass, field
 from typing import Any
@@ -180,7 +181,7 @@ class _Gen:
     def struct_const(self, fmt: str) -> str:
         name = f"S{self.n_struct}"
         self.n_struct += 1
-        self.consts[name] = struct.Struct(self.order + fmt)
+        self.consts[name] = struct.Struct(self.order + fmt).unpack_from
         return name
 
     def leaves_of(self, typ: str, prefix: str, depth: int = 0) -> list[tuple[Leaf, str]]:
@@ -228,7 +229,7 @@ class _Gen:
                 fmt.clear()
                 return
             sname = self.struct_const(fs)
-            lines.append(f"{ind}v = {sname}.unpack_from(buf, p); p += {size}")
+            lines.append(f"{ind}v = {sname}(buf, p); p += {size}")
             i = 0
             for target, n in pend:
                 if isinstance(target, str):
@@ -311,7 +312,7 @@ class _Gen:
                         read_u32("k")
                     lines.append(f"{ind}t = []")
                     lines.append(f"{ind}for _ in range(k):")
-                    lines.append(f"{ind}    p += -(p - base) & 3; n = U32.unpack_from(buf, p)[0]; p += 4")
+                    lines.append(f"{ind}    p += -(p - base) & 3; n = U32(buf, p)[0]; p += 4")
                     lines.append(f"{ind}    t.append(buf[p:p + n - 1].decode('utf-8', 'replace') if n else ''); p += n")
                     lines.append(f"{ind}a{li}(t)")
                 unknown()
@@ -346,7 +347,7 @@ class _Gen:
             lines.append(f"    a{i} = L[{i}].append")
         self.body(typ, lines, "    ", [0], [1, 0], depth)
         lines.append("    return p")
-        self.sources.append("\n".join(lines))
+        self.sources.append("\n".join(_bind_locals(lines)))
         return name
 
     def batch(self, typ: str) -> Any:
@@ -357,11 +358,23 @@ class _Gen:
         lines.append("    for base in starts:")
         lines.append("        p = base")
         self.body(typ, lines, "        ", [0], [8, 0])
-        self.consts["U32"] = struct.Struct(self.order + "I")
-        src = "\n\n".join(self.sources + ["\n".join(lines)])
+        self.consts["U32"] = struct.Struct(self.order + "I").unpack_from
+        src = "\n\n".join(self.sources + ["\n".join(_bind_locals(lines))])
         ns = dict(self.consts)
         exec(compile(src, f"<cdr decoder {typ} {self.order}>", "exec"), ns)  # noqa: S102 - our own generated code
         return ns["decode_batch"], src
+
+
+_GLOBAL_NAME = re.compile(r"\b(S\d+|D\w+|U32|np|e_\w+)\b")
+
+
+def _bind_locals(lines: list[str]) -> list[str]:
+    """Turn the constants a generated function uses into keyword defaults (fast local lookups)."""
+    used = sorted({m for line in lines[1:] for m in _GLOBAL_NAME.findall(line) if not line.lstrip().startswith("def ")})
+    if not used:
+        return lines
+    head = lines[0].rstrip(":").rstrip(")")
+    return [f"{head}, *, {', '.join(f'{u}={u}' for u in used)}):", *lines[1:]]
 
 
 def _to_array(v: Any, dtype: np.dtype) -> Any:
