@@ -88,10 +88,14 @@ def main() -> int:
     print(f"cores={cores} repeats={args.repeats} runs={len(specs)} duration={camp.duration:g}s rate={camp.rate:g}Hz "
           f"steps={steps}", flush=True)
 
-    par = statistics.median(campaign_wall(cores) for _ in range(args.repeats))
-    ser = statistics.median(campaign_wall(1) for _ in range(args.repeats))
-    print(f"campaign jobs={cores}: {par:.2f} s ({steps / par:.0f} steps/s)   jobs=1: {ser:.2f} s "
-          f"({steps / ser:.0f} steps/s)   speed-up {ser / par:.2f}x", flush=True)
+    pars, sers = [], []
+    for _ in range(args.repeats):    # interleaved, so both see the same machine load
+        pars.append(campaign_wall(cores))
+        sers.append(campaign_wall(1))
+    par, ser = statistics.median(pars), statistics.median(sers)
+    print(f"campaign jobs={cores}: {par:.2f} s ({steps / par:.0f} steps/s, range {min(pars):.2f}-{max(pars):.2f})   "
+          f"jobs=1: {ser:.2f} s ({steps / ser:.0f} steps/s, range {min(sers):.2f}-{max(sers):.2f})   "
+          f"speed-up {ser / par:.2f}x", flush=True)
 
     spec = next(s for s in specs if s.variant == "low_onset")
     sim = median_time(lambda: simulate_run(spec.params, spec.seed), args.repeats)
