@@ -105,6 +105,13 @@ def _change(value: float | None, ref: float | None) -> TexSafe:
     return TexSafe("$\\pm0$") if diff == 0 else TexSafe(f"{'+' if diff > 0 else ''}{tex_num(diff)}")
 
 
+def _metric_order(checkin: Checkin) -> list[str]:
+    """The template's summary metrics (manifest ``summary_metrics``) first, then the rest."""
+    names = checkin.metric_names
+    summary = [m for m in checkin.manifest.get("summary_metrics") or [] if m in names]
+    return summary + [m for m in names if m not in summary]
+
+
 def _metric_tables(checkin: Checkin) -> list[dict[str, Any]]:
     """Metrics per variant, the incumbent first, in chunks that fit the page width."""
     inc = checkin.incumbent
@@ -114,7 +121,7 @@ def _metric_tables(checkin: Checkin) -> list[dict[str, Any]]:
     for chunk in chunks:
         columns = ([inc] if inc in checkin.variants else []) + chunk
         rows = []
-        for metric in checkin.metric_names:
+        for metric in _metric_order(checkin):
             ref = checkin.mean(inc, metric) if inc else None
             cells = []
             for v in columns:

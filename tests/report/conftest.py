@@ -226,6 +226,7 @@ def make_checkin(tmp_path: Path, figure_files: list[tuple[str, Path, Path]]) -> 
             "checkin_id": checkin_id, "experiment": experiment, "incumbent": "incumbent",
             "template": {"path": "analysis_YAMLs/templates/checkin.yaml", "sha256": sha256_file(template)},
             "logs": [{"path": r["log"], "sha256": r["sha256"], "run": r["run"], "variant": r["variant"]} for r in runs],
+            "summary_metrics": ["coverage", "pe_p99"],
             "figures": figs, "tool_version": "0.1.0", "git_commit": "0123456789abcdef0123456789abcdef01234567",
             "started": "2026-12-14T13:30:00+00:00", "finished": finished, "day_dir": f"logs/{day}",
         }

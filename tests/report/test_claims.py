@@ -222,3 +222,33 @@ def test_two_concurrent_adjudications_lose_no_entry(checkin_dir: Path) -> None:
     md = (day / "CLAIMS.md").read_text()
     assert md.count("`low_onset_beats_incumbent`: **REJECT**") == 2 and md.count("# Claims ledger") == 1
     assert len((day / "claims.jsonl").read_text().splitlines()) == 8
+
+
+def test_sigkill_mid_adjudication_leaves_whole_ledgers(checkin_dir: Path) -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    day = checkin_dir.parents[2]
+    prefix = ("# Claims ledger: earlier\n\n" + "old entry line\n" * 150_000).encode()  # ~2 MB to rewrite each time
+    (day / "CLAIMS.md").write_bytes(prefix)
+    code = ("import sys; from pathlib import Path; from analysis.report.claims import adjudicate\n"
+            "adjudicate(Path(sys.argv[1])); print('go', flush=True)\n"
+            "while True: adjudicate(Path(sys.argv[1]))")
+    for delay in (0.013, 0.041):
+        proc = subprocess.Popen([sys.executable, "-c", code, str(checkin_dir)], stdout=subprocess.PIPE, text=True)
+        assert proc.stdout.readline().strip() == "go"
+        time.sleep(delay)  # somewhere inside a later adjudication
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+        md = (day / "CLAIMS.md").read_bytes()
+        assert md.startswith(prefix)  # earlier bytes never rewritten
+        tail = md[len(prefix):].decode()
+        assert tail.endswith("`\n\n")  # the last entry is whole
+        n_md = tail.count("- adjudicated by ")
+        assert n_md == ("\n" + tail).count("\n## ") and n_md % 4 == 0 and n_md >= 4  # whole adjudications only
+        lines = (day / "claims.jsonl").read_text().splitlines()
+        assert all(json.loads(x)["claim_id"] for x in lines)  # every line whole
+        # CLAIMS.md is appended first, then claims.jsonl: at most one adjudication apart
+        assert len(lines) % 4 == 0 and 0 <= n_md - len(lines) <= 4

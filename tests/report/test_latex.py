@@ -41,6 +41,10 @@ def test_report_layout_and_content(checkin_dir: Path) -> None:
     assert re.search(r"incumbent\}\$\^\\dagger\$", tex)
     section = tex.split("low\\brevechar{95}onset\\brevechar{95}beats")[1][:4000]
     assert "\\REJECT{}" in section and "FAILS" in section
+    # the summary metrics lead the table, then the rest in metrics.json order
+    rows = re.findall(r"^\\texttt\{([a-zA-Z0-9\\{}]+)\} & ", tex.split("\\section{Metrics}")[1].split("\\section{Figures}")[0], re.M)
+    names = [r.replace("\\brevechar{95}", "_") for r in rows]
+    assert names[:8] == ["coverage", "pe_p99", "pe_median", "s_min_J_min", "s_min_J_frac_below", "s_min_G_min", "reach_p99", "z_b_p99"]
     # numbers come from metrics.json: 0.107 vs 0.178 is -39.9 %
     assert "$-39.9$\\%" in tex
     # provenance: template hash and every log hash
