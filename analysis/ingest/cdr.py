@@ -387,12 +387,12 @@ def _to_array(v: Any, dtype: np.dtype) -> Any:
     if isinstance(v, (list, tuple)):
         if v and isinstance(v[0], (list, tuple, np.ndarray, bytes)):
             rows = [_to_array(x, dtype) for x in v]
-            return _stack(rows, dtype)
-        return np.array(v, dtype=dtype) if dtype != object else _obj1d(v)
+            return stack_rows(rows, dtype)
+        return np.array(v, dtype=dtype) if dtype != object else obj_array(v)
     return v
 
 
-def _obj1d(v: list) -> np.ndarray:
+def obj_array(v: list) -> np.ndarray:
     """A 1-D object array holding the items of ``v`` as they are (never broadcast into 2-D)."""
     a = np.empty(len(v), dtype=object)
     for i, x in enumerate(v):
@@ -400,7 +400,7 @@ def _obj1d(v: list) -> np.ndarray:
     return a
 
 
-def _stack(rows: list, dtype: np.dtype) -> np.ndarray:
+def stack_rows(rows: list, dtype: np.dtype) -> np.ndarray:
     """2-D (or more) when every row has one shape, else a 1-D object array of rows."""
     if rows and all(isinstance(r, np.ndarray) for r in rows):
         shp = rows[0].shape
@@ -411,7 +411,7 @@ def _stack(rows: list, dtype: np.dtype) -> np.ndarray:
                     out[i] = r
                 return out
             return np.stack(rows)
-    return _obj1d(rows)
+    return obj_array(rows)
 
 
 def _join_sequences(values: list[bytes], dtype: np.dtype) -> np.ndarray:
@@ -434,7 +434,7 @@ def finish_column(values: list, leaf: Leaf, kind: str) -> np.ndarray:
     """Turn the per-row values the generated code appended into one column array."""
     if kind == "scalar":
         if leaf.dtype == object:
-            return _obj1d(values)
+            return obj_array(values)
         return np.array(values, dtype=leaf.dtype)
     if kind == "fixed":
         return np.array(values, dtype=leaf.dtype).reshape((len(values),) + leaf.shape)
@@ -456,7 +456,7 @@ def finish_column(values: list, leaf: Leaf, kind: str) -> np.ndarray:
     rows = [_to_array(v, leaf.dtype) for v in values]
     if not rows:
         return np.empty((0,) + leaf.shape, dtype=leaf.dtype)
-    return _stack(rows, leaf.dtype)
+    return stack_rows(rows, leaf.dtype)
 
 
 class GeneralDecoder:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.ingest.cdr import _obj1d, _stack
+from analysis.ingest.cdr import obj_array, stack_rows
 
 _MISSING = object()
 
@@ -51,7 +51,7 @@ def column(values: list[Any]) -> np.ndarray:
     if all(isinstance(v, bool) for v in present):
         if len(present) == len(values):
             return np.array(values, dtype=bool)
-        return _obj1d([None if v is _MISSING else v for v in values])
+        return obj_array([None if v is _MISSING else v for v in values])
     if all(_is_num(v) for v in present):
         if all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in present) and len(present) == len(values):
             try:
@@ -67,10 +67,10 @@ def column(values: list[Any]) -> np.ndarray:
             elif v and all(_is_num(x) for x in v):
                 rows.append(column(list(v)))
             else:
-                rows.append(_obj1d(list(v)))
+                rows.append(obj_array(list(v)))
         dtypes = {r.dtype for r in rows if len(r)}
-        return _stack(rows, dtypes.pop() if len(dtypes) == 1 else np.dtype(object))
-    return _obj1d([None if v is _MISSING else v for v in values])
+        return stack_rows(rows, dtypes.pop() if len(dtypes) == 1 else np.dtype(object))
+    return obj_array([None if v is _MISSING else v for v in values])
 
 
 def columns(rows: list[dict[str, Any]], keys: list[str] | None = None) -> dict[str, np.ndarray]:

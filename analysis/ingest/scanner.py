@@ -64,7 +64,7 @@ class ScanError(IngestError):
     """The file is not an MCAP file at all, or cannot be opened."""
 
 
-class ChunkError(IngestError):
+class ChunkError(ScanError):
     """One chunk cannot be read (decompression, CRC, inner records); the others still can."""
 
 

@@ -213,3 +213,54 @@ def test_wrong_message_index_is_repaired_from_the_chunk(counter_log: Path, tmp_p
         a = log.arrays("/counter")
     np.testing.assert_array_equal(a["index"], np.arange(2000))
     assert [d.kind for d in log.damage] == ["index"] and log.damage[0].offset == c.chunk_start_offset
+
+
+@pytest.mark.parametrize("compression", ["none", "lz4"])
+def test_other_compressions_and_their_damage(make_log, tmp_path: Path, compression: str) -> None:
+    from mcap.writer import CompressionType
+
+    comp = CompressionType.NONE if compression == "none" else CompressionType.LZ4
+    p = make_log(f"{compression}.mcap", compression=comp)
+    np.testing.assert_array_equal(open_log(p, cache_dir=False).arrays("/counter")["index"], np.arange(2000))
+    chunks = _chunks(p)
+    c = chunks[1]
+    data = bytearray(p.read_bytes())
+    data[c.chunk_start_offset + c.chunk_length - 40] ^= 0x01  # CRC catches it even uncompressed
+    bad = tmp_path / f"bad_{compression}.mcap"
+    bad.write_bytes(bytes(data))
+    log = open_log(bad, cache_dir=False)
+    with pytest.warns(DamageWarning):
+        got = log.arrays("/counter")["index"]
+    np.testing.assert_array_equal(got, np.setdiff1d(np.arange(2000), _expected(c.message_start_time, c.message_end_time)))
+
+
+def test_cache_hit_keeps_the_damage_report(counter_log: Path, tmp_path: Path) -> None:
+    chunks = _chunks(counter_log)
+    data = bytearray(counter_log.read_bytes())
+    data[chunks[0].chunk_start_offset + chunks[0].chunk_length - 40] ^= 0xFF
+    bad = tmp_path / "flip.mcap"
+    bad.write_bytes(bytes(data))
+    cache = tmp_path / "cache"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DamageWarning)
+        first = open_log(bad, cache_dir=cache)
+        a = first.arrays("/counter")
+        second = open_log(bad, cache_dir=cache)
+        b = second.arrays("/counter")
+    assert second.cache_stats["hits"] == 1
+    np.testing.assert_array_equal(a["index"], b["index"])
+    assert [d.to_dict() for d in second.damage] == [d.to_dict() for d in first.damage]
+    assert second.damage[0].kind == "chunk"
+
+
+def test_check_finds_chunk_damage_without_decoding(counter_log: Path, tmp_path: Path) -> None:
+    chunks = _chunks(counter_log)
+    data = bytearray(counter_log.read_bytes())
+    data[chunks[3].chunk_start_offset + chunks[3].chunk_length - 40] ^= 0xFF
+    bad = tmp_path / "flip.mcap"
+    bad.write_bytes(bytes(data))
+    log = open_log(bad, cache_dir=False)
+    assert log.damage == []
+    with pytest.warns(DamageWarning):
+        dmg = log.check()
+    assert [(d.kind, d.offset) for d in dmg] == [("chunk", chunks[3].chunk_start_offset)]

@@ -49,3 +49,25 @@ def test_info_not_mcap_one_line(tmp_path: Path, capsys) -> None:
     assert main(["info", str(p)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and str(p) in err and "not an MCAP file" in err
+
+
+def test_info_gaps_and_no_decode(tmp_path: Path, capsys, helpers) -> None:
+    from mcap.writer import Writer
+
+    p = tmp_path / "gap.mcap"
+    with open(p, "wb") as fh:
+        w = Writer(fh)
+        w.start()
+        sid = w.register_schema("test_msgs/msg/Counter", "ros2msg", helpers.COUNTER_DEF.encode())
+        ch = w.register_channel("/counter", "cdr", sid)
+        for i in [*range(0, 500), *range(600, 1000)]:  # 100 ms hole in a 1 kHz stream
+            w.add_message(ch, log_time=i * 1_000_000, data=helpers.counter_payload(i), publish_time=0)
+        w.finish()
+    assert main(["info", "--json", "--no-decode", str(p)]) == 0
+    d = json.loads(capsys.readouterr().out)
+    c = d["channels"][0]
+    assert c["gaps"]["count"] == 1 and abs(c["gaps"]["longest_s"] - 0.101) < 1e-9
+    assert c["gaps"]["at_ns"] == 499 * 1_000_000
+    assert c["decoded"] is None and c["count"] == 900
+    assert main(["info", str(p)]) == 0
+    assert "1 (max 0.101 s)" in capsys.readouterr().out
