@@ -17,6 +17,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from analysis.demo.config import CampaignError, RunSpec, load_campaign
+from analysis.errors import CheckinError
 from analysis.provenance import REPO_ROOT
 
 #: The demo campaign shipped with the repository.
@@ -48,6 +49,27 @@ def run_one(spec: RunSpec, path: str | Path) -> Path:
     return write_run(result, spec, path)
 
 
+def check_run(path: Path, spec: RunSpec) -> None:
+    """Build the run's mission, controller and plant once, so that a parameter out of range
+    fails here, naming the campaign and the variant, before any process starts.
+
+    Raises:
+        CampaignError: the mission, controller or plant rejects the variant's parameters.
+    """
+    import numpy as np
+
+    from analysis.demo.controller import Controller
+    from analysis.demo.mission import Mission
+    from analysis.demo.plant import Plant
+
+    try:
+        mission = Mission.from_params(spec.params)
+        Controller(_robot(), mission, spec.params)
+        Plant(_robot(), spec.params, mission.dt, np.random.default_rng(0))
+    except CheckinError as err:
+        raise CampaignError(f"{path}: variant '{spec.variant}': {err}") from None
+
+
 def plan(campaign: str | Path, out_dir: str | Path, *, duration: float | None = None, rate: float | None = None,
          seeds: int | None = None, variants: list[str] | None = None) -> list[tuple[RunSpec, Path]]:
     """The runs of a campaign and the file each one goes to (nothing is simulated).
@@ -57,6 +79,8 @@ def plan(campaign: str | Path, out_dir: str | Path, *, duration: float | None = 
     """
     camp = load_campaign(campaign)
     specs = camp.runs(seeds=seeds, variants=variants, duration=duration, rate=rate)
+    for spec in specs:
+        check_run(camp.path, spec)
     several = (seeds if seeds is not None else camp.seeds) > 1
     out = Path(out_dir)
     return [(spec, out / f"{spec.stem(several)}.mcap") for spec in specs]

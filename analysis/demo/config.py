@@ -141,6 +141,59 @@ def to_yaml(flat: Mapping[str, Any]) -> str:
     return yaml.safe_dump(unflatten(flat), sort_keys=False, default_flow_style=None)
 
 
+#: Every parameter the simulator reads, and the kind of value it must hold. The base config
+#: of a campaign must give exactly these keys (an unknown one is most likely a typo).
+PARAMETERS: dict[str, str] = {
+    "mission.targeting": "bool", "mission.duration": "number", "mission.rate": "number",
+    "mission.phases.approach": "number", "mission.phases.retreat": "number",
+    "mission.pass_start": "vector3", "mission.inspect_start": "vector3", "mission.inspect_end": "vector3",
+    "mission.pass_end": "vector3", "mission.hold_station": "bool", "mission.ee_offset": "vector3",
+    "mission.target": "vector3", "mission.camera_half_fov_deg": "number", "mission.initial_arm": "vector7",
+    "controller.com.gain": "number", "controller.com.weight": "number",
+    "controller.base.attitude.gain": "number", "controller.base.attitude.weight": "number",
+    "controller.base.gamma_regularization.floor": "number", "controller.base.gamma_regularization.damping": "number",
+    "controller.ee.position.gain": "number", "controller.ee.position.weight": "number",
+    "controller.ee.pointing.gain": "number", "controller.ee.pointing.weight": "number",
+    "controller.j_oplus.soft_floor": "number", "controller.j_oplus.hard_floor": "number",
+    "controller.j_oplus.damping": "number",
+    "plant.rate_limits.base_linear": "number", "plant.rate_limits.base_angular": "number",
+    "plant.rate_limits.joint": "number", "plant.disturbance.linear_std": "number",
+    "plant.disturbance.angular_std": "number", "plant.disturbance.tau": "number",
+    "plant.noise.position_std": "number", "plant.noise.attitude_std": "number", "plant.noise.joint_std": "number",
+}
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+_KINDS: dict[str, tuple[str, Any]] = {
+    "number": ("a number", _is_number),
+    "bool": ("true/false", lambda v: isinstance(v, bool)),
+    "vector3": ("a list of 3 numbers", lambda v: isinstance(v, list) and len(v) == 3 and all(map(_is_number, v))),
+    "vector7": ("a list of 7 numbers", lambda v: isinstance(v, list) and len(v) == 7 and all(map(_is_number, v))),
+}
+
+
+def check_base(doc: YamlDoc, base: Mapping[str, Any]) -> None:
+    """The base config names every simulator parameter, nothing else, each of the right kind.
+
+    Raises:
+        CampaignError: a missing or unknown key (nearest suggested) or a value of the wrong kind,
+            naming the file, the line and the dotted key.
+    """
+    for key in base:
+        if key not in PARAMETERS:
+            where = ("base", *key.split("."))
+            raise CampaignError(str(doc.error(where, f"'{key}' is not a simulator parameter{suggest(key, PARAMETERS)}")))
+    for key, kind in PARAMETERS.items():
+        if key not in base:
+            raise CampaignError(str(doc.error(("base",), f"missing parameter '{key}' ({_KINDS[kind][0]})")))
+        what, ok = _KINDS[kind]
+        if not ok(base[key]):
+            raise CampaignError(str(doc.error(("base", *key.split(".")), f"'{key}' must be {what}, got {base[key]!r}")))
+
+
 _TOP: dict[str, Field] = {
     "campaign": Field(str, required=True, help="campaign name"),
     "mission_id": Field(str, required=True, help="mission identifier written into each log"),
@@ -176,6 +229,7 @@ def load_campaign(path: str | os.PathLike) -> Campaign:
     except YamlError as err:
         raise CampaignError(str(err)) from None
     base = flatten(top["base"])
+    check_base(doc, base)
     variants: dict[str, dict[str, Any]] = {}
     for name, overrides in top["variants"].items():
         where = ("variants", name)

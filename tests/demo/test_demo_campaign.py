@@ -56,7 +56,11 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
     bad.write_text(DEFAULT_CAMPAIGN.read_text().replace("controller.base.gamma_regularization.floor: 0.020",
                                                         "controller.base.gamma_regularization.flor: 0.020", 1))
+    out_of_range = tmp_path / "range.yaml"
+    out_of_range.write_text(DEFAULT_CAMPAIGN.read_text().replace(
+        "  low_onset:\n", "  low_onset:\n    controller.j_oplus.hard_floor: 0.5\n", 1))
     cases = [
+        ([str(out_of_range)], "variant 'low_onset': controller.j_oplus: damped inverse: need 0 <= hard_floor < soft_floor"),
         ([str(bad)], "variant 'low_onset' overrides 'controller.base.gamma_regularization.flor'"),
         ([str(DEFAULT_CAMPAIGN), "--variants", "nope"], "no variant 'nope'"),
         ([str(DEFAULT_CAMPAIGN), "--jobs", "0"], "--jobs must be at least 1"),

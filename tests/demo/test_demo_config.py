@@ -10,19 +10,10 @@ from hypothesis import strategies as st
 from analysis.demo.campaign import DEFAULT_CAMPAIGN
 from analysis.demo.config import CampaignError, flatten, load_campaign, unflatten
 
-GOOD = """\
-campaign: c
-mission_id: m
-seeds: 2
-base:
-  mission: {targeting: true, rate: 50.0}
-  controller:
-    base:
-      gamma_regularization: {floor: 0.05, damping: 1.0e-4}
-variants:
-  incumbent: {}
-  low_onset: {controller.base.gamma_regularization.floor: 0.02}
-"""
+DEMO_TEXT = DEFAULT_CAMPAIGN.read_text()
+#: the demo's base config with two variants and two seeds
+GOOD = (DEMO_TEXT[:DEMO_TEXT.index("variants:")].replace("seeds: 1", "seeds: 2")
+        + "variants:\n  incumbent: {}\n  low_onset: {controller.base.gamma_regularization.floor: 0.02}\n")
 
 
 def write(tmp_path: Path, text: str) -> Path:
@@ -62,7 +53,8 @@ def test_override_of_unknown_key_names_file_line_variant_key_and_nearest(tmp_pat
     with pytest.raises(CampaignError) as err:
         load_campaign(path)
     msg = str(err.value)
-    assert str(path) in msg and ":11:" in msg
+    line = GOOD.splitlines().index("  low_onset: {controller.base.gamma_regularization.floor: 0.02}") + 1
+    assert f"{path}:{line}:" in msg
     assert "variant 'low_onset'" in msg
     assert "'controller.base.gamma_regularisation.floor'" in msg
     assert "did you mean 'controller.base.gamma_regularization.floor'" in msg
@@ -72,9 +64,13 @@ def test_override_of_unknown_key_names_file_line_variant_key_and_nearest(tmp_pat
 @pytest.mark.parametrize("text, needle", [
     (GOOD.replace("floor: 0.02}", "floor: low}"), "not the same kind of value"),
     (GOOD.replace("  low_onset:", "  low-onset:"), "must be an identifier"),
-    (GOOD.replace("mission_id: m\n", ""), "missing required key 'mission_id'"),
+    (GOOD.replace("mission_id: breve_inspection_pass_v1\n", ""), "missing required key 'mission_id'"),
     (GOOD.replace("seeds: 2", "seeds: 0"), "must be at least 1"),
-    (GOOD.replace("campaign: c", "campaing: c"), "did you mean 'campaign'"),
+    (GOOD.replace("campaign: demo", "campaing: demo"), "did you mean 'campaign'"),
+    (GOOD.replace("    rate: 50.0\n", ""), "missing parameter 'mission.rate' (a number)"),
+    (GOOD.replace("    rate: 50.0\n", "    rate: 50.0\n    rat: 1.0\n"), "'mission.rat' is not a simulator parameter (did you mean 'mission.rate'?)"),
+    (GOOD.replace("target: [1.1, 0.0, -0.5]", "target: [1.1, 0.0]"), "'mission.target' must be a list of 3 numbers"),
+    (GOOD.replace("duration: 60.0", "duration: long"), "'mission.duration' must be a number"),
     ("campaign: [unclosed", "invalid YAML"),
 ])
 def test_bad_campaigns_fail_with_one_line(tmp_path, text, needle):
