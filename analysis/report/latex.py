@@ -40,7 +40,7 @@ COMPILE_TIMEOUT_S = 180.0
 VARIANTS_PER_TABLE = 3
 #: -norc: no latexmkrc (perl) from the user's home or the folder is run
 LATEXMK = ("latexmk", "-norc", "-pdf", "-interaction=nonstopmode", "-halt-on-error", "-no-shell-escape",
-           "-file-line-error", "report.tex")
+           "report.tex")
 
 
 #: verdict -> the macro report.tex.j2 defines for it (coloured)
@@ -183,10 +183,12 @@ def build_context(checkin: Checkin, verdicts: list[dict[str, Any]], recorded: bo
 # --- compile --------------------------------------------------------------------------
 
 def first_error(log_text: str) -> str:
-    """The first ``!`` line of a TeX log (with the file:line: form when -file-line-error)."""
-    for line in log_text.splitlines():
-        if line.startswith("!") or re.match(r"^[^\s:]+\.tex:\d+: ", line):
-            return line.strip()
+    """The first ``!`` line of a TeX log, with the ``l.<n>`` line that locates it when present."""
+    lines = log_text.splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith("!"):
+            where = next((x.strip() for x in lines[i + 1:i + 12] if re.match(r"^l\.\d+ ", x)), "")
+            return f"{line.strip()} ({where[:60]})" if where else line.strip()
     return "no '!' line in the log"
 
 

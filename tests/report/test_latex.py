@@ -110,7 +110,7 @@ def test_hostile_variant_compiles_literally_and_failed_compile_keeps_pdf(make_ch
     good = res.pdf_path.read_bytes()
     # a broken .tex: the compile fails with the first '!' line, the good PDF stays
     res.tex_path.write_text(tex.replace("\\end{document}", "\\undefinedbrevemacro\n\\end{document}"))
-    with pytest.raises(ReportError, match=r"Undefined control sequence"):
+    with pytest.raises(ReportError, match=r"! Undefined control sequence. \(l\.\d+ \\undefinedbrevemacro"):
         compile_pdf(res.tex_path, sorted(res.tex_path.parent.glob("fig*.pdf")))
     assert res.pdf_path.read_bytes() == good
     assert not list(res.tex_path.parent.glob(".compile-*"))
@@ -122,3 +122,11 @@ def test_unreadable_claims_do_not_stop_the_report(make_checkin) -> None:
     tex = res.tex_path.read_text()
     assert "The claims could not be read" in tex and "no\\brevechar{95}such\\brevechar{95}metric" in tex
     assert "\\toprule" in tex
+
+
+def test_first_error_quotes_the_bang_line() -> None:
+    from analysis.report.latex import first_error
+
+    log = "This is pdfTeX\n(./report.tex\n! Undefined control sequence.\nl.42 \\undefinedbrevemacro\n\n! Emergency stop.\n"
+    assert first_error(log) == "! Undefined control sequence. (l.42 \\undefinedbrevemacro)"
+    assert first_error("all good\n") == "no '!' line in the log"
