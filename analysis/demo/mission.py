@@ -64,8 +64,13 @@ class Mission:
                 not leaving an operational window, vectors of the wrong size.
         """
         duration, rate = float(params["mission.duration"]), float(params["mission.rate"])
-        if not duration > 0 or not rate > 0:
+        if not (np.isfinite(duration) and np.isfinite(rate) and duration > 0 and rate > 0):
             raise MissionError(f"mission.duration and mission.rate must be positive, got {duration}, {rate}")
+        if duration * rate < 10:
+            raise MissionError(f"mission.duration x mission.rate must give at least 10 steps, got {duration} s x {rate} Hz")
+        half_fov = float(params["mission.camera_half_fov_deg"])
+        if not 0 < half_fov < 180:
+            raise MissionError(f"mission.camera_half_fov_deg must be in (0, 180), got {half_fov}")
         a, r = float(params["mission.phases.approach"]), float(params["mission.phases.retreat"])
         if not (0 < a < 1 and 0 < r < 1 and a + r < 1):
             raise MissionError(f"mission.phases: approach {a} and retreat {r} must be fractions leaving an operational window")
@@ -75,7 +80,7 @@ class Mission:
             pass_start=_vec(params, "mission.pass_start", 3), pass_end=_vec(params, "mission.pass_end", 3),
             inspect_start=_vec(params, "mission.inspect_start", 3), inspect_end=_vec(params, "mission.inspect_end", 3),
             ee_offset=_vec(params, "mission.ee_offset", 3), target=_vec(params, "mission.target", 3),
-            half_fov=float(np.deg2rad(float(params["mission.camera_half_fov_deg"]))),
+            half_fov=float(np.deg2rad(half_fov)),
             initial_arm=_vec(params, "mission.initial_arm", 7),
             hold_station=bool(params["mission.hold_station"]),
         )

@@ -39,15 +39,16 @@ class Plant:
     def __init__(self, robot: RobotModel, params: Mapping[str, Any], dt: float, rng: np.random.Generator) -> None:
         self.robot, self.dt, self.rng = robot, dt, rng
         lim = [float(params[f"plant.rate_limits.{k}"]) for k in ("base_linear", "base_angular", "joint")]
-        if min(lim) <= 0:
-            raise PlantError(f"plant.rate_limits must be positive, got {lim}")
+        if not all(np.isfinite(lim)) or min(lim) <= 0:
+            raise PlantError(f"plant.rate_limits must be positive and finite, got {lim}")
         self.limits = np.concatenate([np.full(3, lim[0]), np.full(3, lim[1]), np.full(robot.n_arm, lim[2])])
         self.dist_std = np.concatenate([np.full(3, float(params["plant.disturbance.linear_std"])),
                                         np.full(3, float(params["plant.disturbance.angular_std"]))])
         self.tau = float(params["plant.disturbance.tau"])
         self.noise = (float(params["plant.noise.position_std"]), float(params["plant.noise.attitude_std"]),
                       float(params["plant.noise.joint_std"]))
-        if min(self.dist_std.min(), *self.noise) < 0 or self.tau <= 0:
+        values = [*self.dist_std, *self.noise, self.tau]
+        if not all(np.isfinite(values)) or min(self.dist_std.min(), *self.noise) < 0 or self.tau <= 0:
             raise PlantError("plant.disturbance and plant.noise: standard deviations must be >= 0 and tau > 0")
         self.disturbance = np.zeros(6)
 

@@ -67,7 +67,59 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
         ([str(tmp_path / "missing.yaml")], "cannot read"),
     ]
     for argv, needle in cases:
-        code = cli_main(["simulate", *argv, "--out", str(tmp_path / "o"), "--duration", "1", "--rate", "5"])
+        code = cli_main(["simulate", *argv, "--out", str(tmp_path / "o"), "--duration", "2", "--rate", "10"])
         err = capsys.readouterr().err.strip().splitlines()
         assert code == 2, argv
         assert len(err) == 1 and needle in err[0] and "Traceback" not in err[0], err
+
+
+# --- fuzz: any override either plans or fails with one CampaignError line ----------------
+
+import math  # noqa: E402
+
+import pytest  # noqa: E402
+import yaml  # noqa: E402
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from analysis.demo.campaign import plan  # noqa: E402
+from analysis.demo.config import PARAMETERS, CampaignError  # noqa: E402
+
+junk_values = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**6, 10**6), st.booleans(), st.text(max_size=5),
+    st.lists(st.floats(-5, 5), max_size=8), st.none(), st.just(0.0), st.just(-1.0), st.just(1e9),
+)
+keys = st.one_of(st.sampled_from(sorted(PARAMETERS)), st.text(alphabet="abc.xyz_", min_size=1, max_size=12))
+
+
+def _yaml_value(v):
+    if isinstance(v, float) and math.isnan(v):
+        return ".nan"
+    if isinstance(v, float) and math.isinf(v):
+        return "-.inf" if v < 0 else ".inf"
+    return yaml.safe_dump(v, default_flow_style=True).strip().removesuffix("...").strip()
+
+
+def _fuzz(tmp_path, overrides, runs=None):
+    body = "".join(f"    {k}: {_yaml_value(v)}\n" for k, v in overrides.items())
+    text = DEFAULT_CAMPAIGN.read_text()
+    text = text[:text.index("variants:")] + "variants:\n  fuzzed:\n" + (body or "    {}\n")
+    path = tmp_path / "fuzz.yaml"
+    path.write_text(text.replace("  fuzzed:\n    {}\n", "  fuzzed: {}\n"))
+    try:
+        plan(path, tmp_path / "out", duration=2.0, rate=10.0)
+    except CampaignError as err:
+        assert "\n" not in str(err) and str(path) in str(err)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.dictionaries(keys, junk_values, min_size=1, max_size=3))
+def test_fuzzed_overrides_plan_or_fail_cleanly(tmp_path, overrides):
+    _fuzz(tmp_path, overrides)
+
+
+@pytest.mark.heavy
+@settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.dictionaries(keys, junk_values, min_size=1, max_size=6))
+def test_fuzzed_overrides_plan_or_fail_cleanly_heavy(tmp_path, overrides):
+    _fuzz(tmp_path, overrides)
