@@ -20,6 +20,7 @@ import contextlib
 import os
 import re
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
@@ -213,13 +214,18 @@ def compile_pdf(tex_path: Path, assets: list[Path], *, timeout_s: float = COMPIL
             shutil.copyfile(asset, work / asset.name)
         env = {**os.environ, "openin_any": "p", "openout_any": "p", "shell_escape": "f",
                "TEXMFOUTPUT": str(work)}
+        # own session, so a timeout ends latexmk and the pdflatex it started, not only latexmk
+        proc = subprocess.Popen([exe, *LATEXMK[1:]], cwd=work, env=env, stdin=subprocess.DEVNULL,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
         try:
-            proc = subprocess.run([exe, *LATEXMK[1:]], cwd=work, env=env, stdin=subprocess.DEVNULL,
-                                  capture_output=True, text=True, timeout=timeout_s)
+            output, _ = proc.communicate(timeout=timeout_s)
         except subprocess.TimeoutExpired:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
             raise ReportError(f"{tex_path}: latexmk did not finish within {timeout_s:.0f} s; report.pdf not updated") from None
         log = work / "report.log"
-        log_text = log.read_text(errors="replace") if log.exists() else proc.stdout + proc.stderr
+        log_text = log.read_text(errors="replace") if log.exists() else output
         pdf = work / "report.pdf"
         if proc.returncode != 0 or not pdf.is_file():
             kept = tex_path.with_suffix(".log")

@@ -130,3 +130,13 @@ def test_first_error_quotes_the_bang_line() -> None:
     log = "This is pdfTeX\n(./report.tex\n! Undefined control sequence.\nl.42 \\undefinedbrevemacro\n\n! Emergency stop.\n"
     assert first_error(log) == "! Undefined control sequence. (l.42 \\undefinedbrevemacro)"
     assert first_error("all good\n") == "no '!' line in the log"
+
+
+@pytest.mark.tex
+@pytest.mark.skipif(not HAVE_TEX, reason="latexmk not installed")
+def test_compile_timeout_is_a_clear_error(tmp_path: Path) -> None:
+    tex = tmp_path / "report.tex"
+    tex.write_text("\\documentclass{article}\\begin{document}\\def\\loop{\\loop}\\loop\\end{document}\n")
+    with pytest.raises(ReportError, match=r"did not finish within 2 s; report.pdf not updated"):
+        compile_pdf(tex, [], timeout_s=2)
+    assert not (tmp_path / "report.pdf").exists() and not list(tmp_path.glob(".compile-*"))
