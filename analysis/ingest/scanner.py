@@ -202,26 +202,6 @@ def _decompress(compression: str, data: bytes, size: int) -> bytes:
     raise _Bad(f"unknown compression {compression!r}")
 
 
-def _chunk_header(body: bytes) -> tuple[int, int, int, int, str, int, int]:
-    """(start, end, uncompressed_size, crc, compression, data offset in body, data length)."""
-    if len(body) < 40:
-        raise _Bad("chunk header is cut short")
-    start, end, usize, crc, clen = struct.unpack_from("<QQQII", body, 0)
-    if clen > 64 or 32 + clen + 8 > len(body):
-        raise _Bad("chunk compression name length is impossible")
-    try:
-        comp = body[32:32 + clen].decode("ascii")
-    except UnicodeDecodeError as err:
-        raise _Bad("chunk compression name is not text") from err
-    (dlen,) = struct.unpack_from("<Q", body, 32 + clen)
-    doff = 32 + clen + 8
-    if doff + dlen != len(body):
-        raise _Bad(f"chunk data length {dlen} does not match its record length")
-    if comp not in _KNOWN_COMPRESSION:
-        raise _Bad(f"unknown compression {comp!r}")
-    return start, end, usize, crc, comp, doff, dlen
-
-
 def read_chunk(fh: _File, ref: ChunkRef) -> bytes:
     """The uncompressed records of one chunk, CRC-checked.
 
@@ -523,33 +503,65 @@ def _resync(fh: _File, start: int) -> int | None:
     return None
 
 
+class _Pending:
+    """A chunk met by the linear scan, waiting for the MessageIndex records that follow it."""
+
+    def __init__(self, ref: ChunkRef | None, bad: Damage | None) -> None:
+        self.ref, self.bad = ref, bad
+        self.index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _settle(fh: _File, scan: Scan, pend: _Pending) -> None:
+    """Keep a scanned chunk, or record it as damage with what its message indexes say.
+
+    When its message indexes are there and name only channels already known, they are
+    trusted and nothing is decompressed now (the CRC is checked when the chunk is read);
+    otherwise the chunk is decompressed, CRC-checked and parsed to learn its channels.
+    """
+    ref, bad = pend.ref, pend.bad
+    if ref is not None and bad is None:
+        if pend.index and all(c in scan.channels for c in pend.index):
+            ref.index = pend.index
+            scan.chunks.append(ref)
+            return
+        try:
+            ref.index = parse_records(read_chunk(fh, ref), scan)
+            scan.chunks.append(ref)
+            return
+        except ChunkError as err:
+            bad = Damage("chunk", ref.offset, f"{str(err).split(': ', 1)[-1]}; skipped", first_ns=ref.start_ns, last_ns=ref.end_ns)
+        except _Bad as err:
+            bad = Damage("chunk", ref.offset, f"chunk at byte {ref.offset}: records do not parse ({err}); skipped",
+                         first_ns=ref.start_ns, last_ns=ref.end_ns)
+    known = {c: v for c, v in pend.index.items() if c >= 0}
+    if bad is not None:
+        if known:
+            bad.count = sum(len(o) for o, _ in known.values())
+            bad.topics = tuple(_topic(scan, c) for c in sorted(known))
+        scan.damage.append(bad)
+
+
 def _linear_scan(fh: _File, scan: Scan) -> None:
     pos = len(MAGIC)
-    last_chunk: ChunkRef | None = None
-    pending_bad: Damage | None = None  # a bad chunk whose message indexes may follow
-    bad_counts: dict[int, int] = {}
+    pending: _Pending | None = None
     loose: list[tuple[int, int]] = []  # (record offset, record length) of messages outside chunks
 
-    def flush_bad() -> None:
-        nonlocal pending_bad, bad_counts
-        if pending_bad is not None:
-            if bad_counts:
-                pending_bad.count = sum(bad_counts.values())
-                pending_bad.topics = tuple(_topic(scan, c) for c in sorted(bad_counts))
-            scan.damage.append(pending_bad)
-        pending_bad, bad_counts = None, {}
+    def settle() -> None:
+        nonlocal pending
+        if pending is not None:
+            _settle(fh, scan, pending)
+            pending = None
 
     def flush_loose() -> None:
         if loose:
             lo, hi = loose[0][0], loose[-1][0] + loose[-1][1]
-            ref = ChunkRef(lo, hi - lo, "", hi - lo, 0, 0, 0, lo, hi - lo, loose=True)
-            ref.index = None
-            scan.chunks.append(ref)
+            scan.chunks.append(ChunkRef(lo, hi - lo, "", hi - lo, 0, 0, 0, lo, hi - lo, loose=True))
             loose.clear()
 
     while pos < fh.size:
         head = fh.read(pos, 9)
         if len(head) < 9:
+            settle()
             scan.damage.append(Damage(
                 "truncated", pos,
                 f"file ends at byte {fh.size}, inside the header of a record starting at byte {pos}",
@@ -557,17 +569,16 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
             break
         op, length = _REC.unpack_from(head, 0)
         end = pos + 9 + length
-        if op == 0 or (op < 0x80 and op > Opcode.DATA_END) or end > fh.size:
-            nxt = _resync(fh, pos + 1) if (op == 0 or op > Opcode.DATA_END or end > fh.size) else None
-            if end > fh.size and nxt is None:
-                flush_bad()
-                scan.damage.append(_truncated(fh, scan, pos, op, length))
-                break
+        if op == 0 or Opcode.DATA_END < op < 0x80 or end > fh.size:
+            settle()
+            flush_loose()
+            nxt = _resync(fh, pos + 1)
             if nxt is None:
-                flush_bad()
-                scan.damage.append(Damage("corrupt", pos, f"record at byte {pos} has opcode {op:#x} and length {length}, which cannot be; nothing readable follows"))
+                if end > fh.size:
+                    scan.damage.append(_truncated(fh, scan, pos, op, length))
+                else:
+                    scan.damage.append(Damage("corrupt", pos, f"record at byte {pos} has opcode {op:#x} and length {length}, which cannot be; nothing readable follows"))
                 break
-            flush_bad()
             scan.damage.append(Damage(
                 "corrupt", pos,
                 f"bytes {pos}..{nxt} do not parse as records (opcode {op:#x}, length {length}); "
@@ -576,41 +587,37 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
             pos = nxt
             continue
         if op != Opcode.MESSAGE_INDEX:
-            flush_bad()
+            settle()
         if op != Opcode.MESSAGE:
             flush_loose()
         if op == Opcode.CHUNK:
-            body = fh.read(pos + 9, length)
+            body = fh.read(pos + 9, min(length, 9 + 40 + 64))
             try:
-                start, endt, usize, crc, comp, doff, dlen = _chunk_header(body)
-            except _Bad as err:
-                pending_bad = Damage("chunk", pos, f"chunk at byte {pos}: {err}; skipped")
-                pos = end
-                continue
-            ref = ChunkRef(pos, 9 + length, comp, usize, crc, start, endt, pos + 9 + doff, dlen)
-            try:
-                data = read_chunk(fh, ref)
-                ref.index = parse_records(data, scan)
-                scan.chunks.append(ref)
-                last_chunk = ref
-            except (ChunkError, _Bad) as err:
-                msg = str(err).split(": ", 1)[-1] if isinstance(err, ChunkError) else f"chunk at byte {pos}: {err}"
-                pending_bad = Damage("chunk", pos, f"{msg}; skipped", first_ns=start, last_ns=endt)
-            del body
+                start, endt, usize, crc, clen = struct.unpack_from("<QQQII", body, 0)
+                if clen > 64:
+                    raise _Bad("chunk compression name length is impossible")
+                comp = body[32:32 + clen].decode("ascii")
+                (dlen,) = struct.unpack_from("<Q", body, 32 + clen)
+                doff = 32 + clen + 8
+                if doff + dlen != length:
+                    raise _Bad(f"chunk data length {dlen} does not match its record length")
+                if comp not in _KNOWN_COMPRESSION:
+                    raise _Bad(f"unknown compression {comp!r}")
+                ref = ChunkRef(pos, 9 + length, comp, usize, crc, start, endt, pos + 9 + doff, dlen)
+                pending = _Pending(ref, None)
+            except (struct.error, UnicodeDecodeError, _Bad) as err:
+                pending = _Pending(None, Damage("chunk", pos, f"chunk at byte {pos}: header does not parse ({err}); skipped"))
         elif op == Opcode.MESSAGE_INDEX:
-            body = fh.read(pos + 9, length)
-            if pending_bad is not None:
+            if pending is not None:
                 try:
-                    ch, o, _ = _parse_message_index(body)
+                    ch, o, t = _parse_message_index(fh.read(pos + 9, length))
                     if len(o):
-                        bad_counts[ch] = len(o)
+                        pending.index[ch] = (o, t)
                 except _Bad:
-                    pass
+                    pending.index.clear()  # an unreadable index: parse the chunk instead
+                    pending.index[-1] = (np.zeros(0, np.int64), np.zeros(0, np.int64))
         elif op == Opcode.MESSAGE:
             loose.append((pos, 9 + length))
-            body = fh.read(pos + 9, min(length, 22))
-            if len(body) >= 2:
-                pass
         elif op in (Opcode.SCHEMA, Opcode.CHANNEL):
             try:
                 _learn(scan, op, fh.read(pos + 9, length))
@@ -633,7 +640,7 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
         elif op in (Opcode.DATA_END, Opcode.FOOTER):
             break
         pos = end
-    flush_bad()
+    settle()
     flush_loose()
     for ref in scan.chunks:
         if ref.loose:
@@ -646,7 +653,7 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
             if times:
                 ref.start_ns = int(min(t.min() for t in times))
                 ref.end_ns = int(max(t.max() for t in times))
-    del last_chunk
+    scan.damage.sort(key=lambda d: d.offset)
 
 
 def _topic(scan: Scan, channel_id: int) -> str:
