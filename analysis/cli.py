@@ -22,6 +22,8 @@ def _info(p: argparse.ArgumentParser) -> None:
     p.add_argument("logs", nargs="+", metavar="LOG", help="MCAP file(s) to describe")
     p.add_argument("--json", action="store_true", help="one JSON object per file (a list when several)")
     p.add_argument("--no-decode", action="store_true", help="list channels without trying to decode them")
+    p.add_argument("--cache", metavar="DIR", help="column cache folder (default logs/.cache)")
+    p.add_argument("--no-cache", action="store_true", help="decode without reading or writing the column cache")
 
 
 def _simulate(p: argparse.ArgumentParser) -> None:

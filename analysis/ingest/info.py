@@ -136,11 +136,12 @@ def main(args: argparse.Namespace) -> int:
     """
     described: list[dict[str, Any]] = []
     failed: list[str] = []
+    cache: Any = False if getattr(args, "no_cache", False) else getattr(args, "cache", None)
     for path in args.logs:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # the damage is printed in full below
-                described.append(describe(open_log(path), decode=not args.no_decode))
+                described.append(describe(open_log(path, cache_dir=cache), decode=not args.no_decode))
         except IngestError as err:
             failed.append(str(err))
             if len(args.logs) > 1:
