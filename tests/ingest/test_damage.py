@@ -264,3 +264,26 @@ def test_check_finds_chunk_damage_without_decoding(counter_log: Path, tmp_path: 
     with pytest.warns(DamageWarning):
         dmg = log.check()
     assert [(d.kind, d.offset) for d in dmg] == [("chunk", chunks[3].chunk_start_offset)]
+
+
+def test_chunk_index_past_the_end_falls_back_to_linear_scan(counter_log: Path, tmp_path: Path) -> None:
+    """A summary that parses (CRC not set) but points a chunk past the data: not trusted."""
+    import struct
+
+    data = bytearray(counter_log.read_bytes())
+    foot = len(data) - 8 - 29
+    s_start = struct.unpack_from("<Q", data, foot + 9)[0]
+    struct.pack_into("<I", data, foot + 9 + 16, 0)  # summary CRC 0 = not computed
+    pos = s_start
+    while pos < foot:  # find the first ChunkIndex record and push its chunk offset past the end
+        op, length = struct.unpack_from("<BQ", data, pos)
+        if op == 0x08:
+            struct.pack_into("<Q", data, pos + 9 + 16, len(data) + 100)
+            break
+        pos += 9 + length
+    bad = tmp_path / "badindex.mcap"
+    bad.write_bytes(bytes(data))
+    with pytest.warns(DamageWarning, match="past the data section"):
+        log = open_log(bad, cache_dir=False)
+    assert not log._scan.used_summary
+    np.testing.assert_array_equal(log.arrays("/counter")["index"], np.arange(2000))

@@ -236,3 +236,22 @@ def test_schema_errors_are_clear() -> None:
         parse_schema("a/msg/A", "Missing thing\n", "f.mcap: channel /x")
     with pytest.raises(SchemaError, match="cannot parse"):
         parse_schema("a/msg/A", "float64\n", "f.mcap: channel /x")
+
+
+def test_constants_and_quoted_defaults_parse(rosbag2_dir: Path) -> None:
+    from mcap.reader import make_reader
+
+    p = rosbag2_dir / "rosbag2_py/test/resources/mcap/convert_b/rewriter_b_0.mcap"
+    with open(p, "rb") as fh:
+        s = make_reader(fh).get_summary()
+    sc = next(x for x in s.schemas.values() if x.name.endswith("Strings"))
+    d = parse_schema(sc.name, sc.data.decode())["test_msgs/Strings"]
+    defaults = {f.name: f.default for f in d.fields}
+    assert defaults["string_value_default1"] == "Hello world!"
+    assert defaults["string_value_default3"] == 'Hello"world!'
+    assert defaults["string_value_default4"] == "Hello'world!"
+    assert defaults["bounded_string_value_default5"] == 'Hello"world!'
+    assert d.constants == {"STRING_CONST": "Hello world!"}
+    w = parse_schema("breve_msgs/msg/Witness", (Path(__file__).parents[2] / "analysis/demo/msgs/breve_msgs/msg/Witness.msg").read_text()
+                     + "\n" + "=" * 80 + "\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n")["breve_msgs/Witness"]
+    assert w.constants == {"TIER_EXACT": 0, "TIER_TIKHONOV": 1, "TIER_HOLD": 2}
