@@ -160,6 +160,18 @@ def _claims(verdicts: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+def _witness_text(wc: Any) -> str:
+    """The witness check of one run in a few words (logged vs Pinocchio-recomputed witnesses)."""
+    if not isinstance(wc, dict):
+        return "not checked"
+    flagged = wc.get("flagged")
+    text = ("disagree: " + ", ".join(map(str, flagged))) if isinstance(flagged, list) and flagged else (
+        "disagree" if flagged is True else "agree")
+    if wc.get("collapse_together"):
+        text += "; s_min_J and s_min_G collapse together"
+    return text
+
+
 def build_context(checkin: Checkin, verdicts: list[dict[str, Any]], recorded: bool,
                   figure_files: list[tuple[str, str]]) -> dict[str, Any]:
     """Everything ``report.tex.j2`` prints, as plain data."""
@@ -172,7 +184,8 @@ def build_context(checkin: Checkin, verdicts: list[dict[str, Any]], recorded: bo
         "figures": [{"name": name, "file": TexSafe(file)} for name, file in figure_files],  # file: [A-Za-z0-9-] only
         "claims": _claims(verdicts), "claims_recorded": recorded,
         "runs": [{"run": r["run"], "variant": r["variant"], "status": r.get("status"),
-                  "reasons": "; ".join(map(str, r.get("reasons") or [])), "samples": r.get("samples")}
+                  "reasons": "; ".join(map(str, r.get("reasons") or [])), "samples": r.get("samples"),
+                  "witnesses": _witness_text(r.get("witness_check"))}
                  for r in checkin.runs],
         "logs": m.get("logs", []), "template": m["template"],
         "figure_hashes": [f for f in m.get("figures", [])],

@@ -54,6 +54,7 @@ def test_report_layout_and_content(checkin_dir: Path) -> None:
     m = json.loads(manifest)
     assert m["template"]["sha256"] in tex
     assert all(log["sha256"] in tex for log in m["logs"])
+    assert "agree; s\\brevechar{95}min\\brevechar{95}J and s\\brevechar{95}min\\brevechar{95}G collapse together" in tex
 
 
 def test_missing_tex_engine_writes_tex_and_says_so(checkin_dir: Path, monkeypatch, capsys) -> None:
