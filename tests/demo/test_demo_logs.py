@@ -202,3 +202,18 @@ def test_decoded_metrics_equal_metrics_of_the_simulated_arrays(decoded, regime_r
                             a["target_in_fov"], a["z_b"], a["phase"])
     for key, value in direct.items():
         assert decoded["low_onset"][key] == pytest.approx(value, rel=1e-12, abs=0), key
+
+
+@pytest.mark.heavy
+def test_trade_off_holds_for_every_seed_at_the_default_rate(demo_campaign):
+    """The default campaign (50 Hz), three seeds: the directions hold seed by seed."""
+    for seed in range(3):
+        m = {}
+        for variant in ("incumbent", "low_onset"):
+            a = simulate_run(demo_campaign.params(variant), seed).arrays
+            m[variant] = window_metrics(a["ee_position"], a["ee_position_ref"], a["s_min_j"], a["reach"],
+                                        a["target_in_fov"], a["z_b"], a["phase"])
+        inc, low = m["incumbent"], m["low_onset"]
+        assert low["pe_median"] < inc["pe_median"], seed
+        assert low["s_min_J_min"] * 100 <= inc["s_min_J_min"], seed
+        assert low["frac_below"] >= 0.30 and low["reach_p99"] > inc["reach_p99"], seed
