@@ -27,18 +27,6 @@ class WitnessResult:
     metrics: list[tuple[str, float, str]] = field(default_factory=list)
 
 
-_ROBOT = None
-
-
-def _robot():
-    global _ROBOT
-    if _ROBOT is None:
-        from analysis.robot import RobotModel
-
-        _ROBOT = RobotModel()
-    return _ROBOT
-
-
 def _rank(x: np.ndarray) -> np.ndarray:
     r = np.empty(len(x))
     r[np.argsort(x, kind="stable")] = np.arange(len(x))
@@ -66,9 +54,9 @@ def check_witnesses(spec: Any, signals: Any, mask: np.ndarray | None) -> Witness
     Raises:
         WitnessError: the q signal is missing or not (N, nq).
     """
-    from analysis.robot import batch_witnesses
+    from analysis.robot import batch_witnesses, shared_model
 
-    robot = _robot()
+    robot = shared_model()
     q = np.asarray(signals.values.get(spec.q_signal))
     if q.ndim != 2 or q.shape[1] != robot.nq:
         raise WitnessError(f"signal '{spec.q_signal}' must be (N, {robot.nq}) configurations, got shape {q.shape}")

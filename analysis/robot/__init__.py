@@ -5,6 +5,8 @@ with base velocities in the base frame) and the two damped least-squares sites.
 """
 from __future__ import annotations
 
+import functools
+
 from analysis.robot.chain import ChainError, ChainSpec, chain_maps
 from analysis.robot.kinematics import (
     BATCH_CHUNK,
@@ -32,7 +34,17 @@ from analysis.robot.kinematics import (
     witnesses,
 )
 
+
+
+@functools.cache
+def shared_model() -> RobotModel:
+    """The default model, loaded once per process (its Pinocchio data buffer is reused, so
+    share it between sequential callers, not threads)."""
+    return RobotModel()
+
+
 __all__ = [
+    "shared_model",
     "BATCH_CHUNK",
     "BATCH_KEYS",
     "BATCH_METHODS",
