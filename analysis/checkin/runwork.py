@@ -22,6 +22,36 @@ from analysis.errors import CheckinError
 #: Bump when what process_run computes changes: it keys the result cache.
 WORK_VERSION = "1"
 
+#: Templates already validated in this process, by (resolved path, sha256 of the bytes): a
+#: worker checking in many runs of one template parses and validates its YAML once (~55 ms a
+#: parse on the demo template, as much as the rest of a 60 s run's work).
+_TEMPLATES: dict[tuple[str, str], Any] = {}
+
+
+def cached_template(template_path: str | Path) -> Any:
+    """:func:`~analysis.checkin.template.load_template`, memoised per process on the file's bytes.
+
+    An edited template (different bytes) is read again; the memo holds a few entries at most.
+
+    Raises:
+        TemplateError: as ``load_template`` (errors are never memoised).
+    """
+    from analysis.checkin.template import load_template
+    from analysis.provenance import sha256_bytes
+
+    path = Path(template_path)
+    try:
+        key = (str(path.resolve()), sha256_bytes(path.read_bytes()))
+    except OSError:
+        return load_template(path)  # let load_template word the error
+    template = _TEMPLATES.get(key)
+    if template is None:
+        template = load_template(path)
+        if len(_TEMPLATES) >= 8:
+            _TEMPLATES.clear()
+        _TEMPLATES[key] = template
+    return template
+
 
 def _spans(t_s: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
     """Contiguous True stretches of ``mask`` as (start, end) times."""
@@ -105,9 +135,7 @@ def process_run(log_path: str, template_path: str, cache_dir: str | None | bool 
     from analysis import open_log
     from analysis.checkin.reducers import reduce
     from analysis.checkin.signals import evaluate_signals, window_mask
-    from analysis.checkin.template import load_template
-
-    template = load_template(template_path)
+    template = cached_template(template_path)
     path = Path(log_path)
     run: dict[str, Any] = {"run": path.stem, "variant": path.stem, "seed": None, "regime": {},
                            "targeting": "unknown", "params": {}, "log": str(path), "sha256": None,
