@@ -268,7 +268,7 @@ def run_checkin(
     with file_lock(day_dir / ".checkin.lock") if not out else contextlib.nullcontext():
         staging = _staging_dir(final)
         try:
-            figures = _draw_figures(template, results, staging / "figures")
+            figures = _figures_cached(template, results, staging / "figures", cache, keys)
             _write_tables(staging, records)
             atomic_write_text(staging / "runs.json", json.dumps(runs, indent=1, default=_json_default))
             atomic_write_bytes(staging / "template.yaml", template.path.read_bytes())
@@ -362,6 +362,57 @@ def _write_tables(folder: Path, records: list[dict[str, Any]]) -> None:
     buf = io.BytesIO()
     df.astype({"seed": "string", "value": "float64"}).to_parquet(buf, index=False)
     atomic_write_bytes(folder / "metrics.parquet", buf.getvalue())
+
+
+#: Bump when the figures drawn from the same results change: it keys the figure cache.
+FIGURES_VERSION = "1"
+
+
+def _figures_key(template: Any, results: list[dict[str, Any]], keys: dict[str, str]) -> str:
+    """What the overlays are drawn from: the template, each run's cached-result key (its log's
+    bytes, the template's, the tool's version) with the names the figures print, matplotlib."""
+    from importlib.metadata import version
+
+    from analysis import __version__
+
+    runs = [[keys.get(r["run"]["log"]), r["run"]["run"], r["run"]["variant"], r["run"]["targeting"],
+             r["run"]["status"]] for r in results]
+    blob = json.dumps([FIGURES_VERSION, __version__, version("matplotlib"), template.sha256, runs])
+    return sha256_bytes(blob.encode())[:40]
+
+
+def _figures_cached(template: Any, results: list[dict[str, Any]], folder: Path, cache: Path | None,
+                    keys: dict[str, str]) -> list[dict[str, Any]]:
+    """:func:`_draw_figures`, or a byte copy of the same figures drawn by an earlier check-in.
+
+    Drawing is the slowest step of a check-in whose runs are all cached (~0.5 s a figure, PNG
+    and PDF); the figure bytes are deterministic, so a rerun over unchanged logs and template
+    copies them from ``<cache>/figures/<key>/`` instead. A damaged or partial cache entry is
+    ignored (drawn again).
+    """
+    if cache is None or any(r["run"]["status"] == "failed" for r in results):
+        return _draw_figures(template, results, folder)
+    entry = cache / "figures" / _figures_key(template, results, keys)
+    try:
+        listed = json.loads((entry / "figures.json").read_text())
+        copies = {}
+        for fig in listed:
+            for ext in ("png", "pdf"):
+                data = (entry / Path(fig[ext]).name).read_bytes()
+                if sha256_bytes(data) != fig[f"sha256_{ext}"]:
+                    raise ValueError(f"{entry}: {fig[ext]} does not match its hash")
+                copies[folder / Path(fig[ext]).name] = data
+    except (OSError, ValueError, KeyError, TypeError):
+        figures = _draw_figures(template, results, folder)
+        with contextlib.suppress(OutputError, OSError):
+            for fig in figures:
+                for ext in ("png", "pdf"):
+                    atomic_write_bytes(entry / Path(fig[ext]).name, (folder / Path(fig[ext]).name).read_bytes())
+            atomic_write_text(entry / "figures.json", json.dumps(figures))  # last: marks the entry whole
+        return figures
+    for path, data in copies.items():
+        atomic_write_bytes(path, data)
+    return listed
 
 
 def _draw_figures(template: Any, results: list[dict[str, Any]], folder: Path) -> list[dict[str, Any]]:
