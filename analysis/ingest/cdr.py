@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from analysis.ingest.errors import IngestError
-from analysis.ingest.ros2msg import PRIMITIVES, STRINGS, Field, MsgDef, SchemaError, is_fixed
+from analysis.ingest.ros2msg import PRIMITIVES, STRINGS, MsgDef, SchemaError, is_fixed
 
 _STRUCT_CH = {"u1": "B", "i1": "b", "i2": "h", "u2": "H", "i4": "i", "u4": "I", "i8": "q", "u8": "Q", "f4": "f", "f8": "d"}
 
