@@ -136,4 +136,9 @@ def main(args: argparse.Namespace) -> int:
                               variants=args.variants, jobs=args.jobs, progress=True)
     for p in paths:
         print(p)
+    others = sorted(set(Path(args.out).glob("*.mcap")) - {Path(p) for p in paths})
+    if others:
+        # not deleted (they are the user's), but a check-in over DIR would pick them up too
+        print(f"checkin simulate: note: {args.out} also holds {len(others)} other log(s) this run did not write, "
+              f"e.g. {others[0].name}", file=sys.stderr)
     return 0

@@ -50,6 +50,11 @@ def test_single_seed_names_and_cli(tmp_path, capsys):
     assert captured.out.strip() == str(out / "incumbent.mcap")
     assert "simulate" in captured.err          # the tqdm bar goes to stderr
     assert (out / "incumbent.mcap").is_file()
+    assert "also holds" not in captured.err
+    (out / "old_run.mcap").write_bytes(b"")
+    assert cli_main(["simulate", str(DEFAULT_CAMPAIGN), "--out", str(out), "--duration", "1", "--rate", "10",
+                     "--variants", "incumbent", "--jobs", "1"]) == 0
+    assert "also holds 1 other log(s) this run did not write, e.g. old_run.mcap" in capsys.readouterr().err
 
 
 def test_cli_errors_are_one_line(tmp_path, capsys):
