@@ -356,6 +356,8 @@ def _lens_evidence(ctx: _Context) -> Lens:
                     few.setdefault((str(rec["run"]), int(n)), []).append(metric)
     reasons += [f"run {run}: {n} samples < min_samples {min_samples} for {', '.join(ms)}" for (run, n), ms in few.items()]
     reasons += [i.reason for i in ctx.improvements if i.status == "uncertain"]
+    if not (ctx.cand_ok and ctx.inc_ok):
+        reasons.append("not judged: no usable runs of both variants in the claimed regime (see regime)")
     if reasons:
         return Lens("evidence", UNSURE, tuple(reasons))
     n_runs = len(ctx.cand_ok) + len(ctx.inc_ok)

@@ -88,6 +88,7 @@ def test_regime_proxy_never_accepted(checkin_dir: Path) -> None:
     assert v.verdict == INCONCLUSIVE
     assert v.lens("regime").status == "inconclusive"
     assert "proxy" in " ".join(v.lens("regime").reasons)
+    assert [lens.status for lens in v.lenses] == ["inconclusive"] * 4
     assert v.candidate_runs == ()
 
 
