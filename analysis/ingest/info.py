@@ -47,24 +47,26 @@ def describe(log: Log, decode: bool = True) -> dict[str, Any]:
     if decode:
         log.check()
     chans = []
+    decoded_n: dict[str, int] = {}
     for c in log.channels:
         entry: dict[str, Any] = {
             "topic": c.topic, "schema": c.schema_name, "schema_encoding": c.schema_encoding,
             "encoding": c.message_encoding, "count": c.count, "rate_hz": c.rate_hz,
-            "first_ns": c.first_ns, "last_ns": c.last_ns, "gaps": gaps(log.log_times(c.topic)),
+            "first_ns": c.first_ns, "last_ns": c.last_ns, "gaps": gaps(log._times[c.id]),
             "decoded": None, "error": None,
         }
         try:
             dec = log.decoder(c.topic)
             entry["fast_path"] = bool(dec.fast)
             if decode:
-                cols = log.arrays(c.topic)
-                n = len(cols["log_time_ns"])
-                entry["decoded"] = n == c.count and not any(
+                if c.topic not in decoded_n:  # channels sharing a topic decode together
+                    decoded_n[c.topic] = len(log.arrays(c.topic)["log_time_ns"])
+                n, want = decoded_n[c.topic], sum(x.count for x in log.channels if x.topic == c.topic)
+                entry["decoded"] = n == want and not any(
                     d.kind == "chunk" and c.topic in d.topics for d in log.damage
                 )
                 if not entry["decoded"]:
-                    entry["error"] = f"{c.count - n} of {c.count} messages are in damaged chunks"
+                    entry["error"] = f"{want - n} of {want} messages of {c.topic} are in damaged chunks"
         except IngestError as err:
             entry["decoded"] = False
             entry["error"] = str(err)

@@ -161,9 +161,26 @@ class Log:
         hint = f"; nearest: {', '.join(near)}" if near else f"; topics: {', '.join(self.topics) or 'none'}"
         raise LogError(f"{self.path}: no topic {topic!r}{hint}")
 
+    def channel_ids(self, topic: str) -> list[int]:
+        """Every channel id of ``topic`` (a recorder may open several with one schema).
+
+        Raises:
+            LogError: unknown topic, or its channels disagree on schema or encoding.
+        """
+        first = self.channel(topic)
+        ids = [c.id for c in self.channels if c.topic == topic]
+        for c in self.channels:
+            if c.topic == topic and (c.schema_name, c.message_encoding) != (first.schema_name, first.message_encoding):
+                raise LogError(
+                    f"{self.path}: topic {topic} has channels of different types "
+                    f"({first.schema_name}/{first.message_encoding} and {c.schema_name}/{c.message_encoding})"
+                )
+        return ids
+
     def log_times(self, topic: str) -> np.ndarray:
         """Sorted log times (ns) of every indexed message of ``topic`` (no decoding)."""
-        return self._times[self.channel(topic).id]
+        ids = self.channel_ids(topic)
+        return self._times[ids[0]] if len(ids) == 1 else np.sort(np.concatenate([self._times[i] for i in ids]))
 
     def decoder(self, topic: str) -> ChannelDecoder:
         """The channel's decoder; raises :class:`LogError` when it has none."""
@@ -246,14 +263,12 @@ class Log:
 
     def _decode_many(self, wanted: dict[str, list[str] | None]) -> dict[str, dict[str, np.ndarray]]:
         """Decode several topics in one pass over the chunks (each chunk read once)."""
-        infos = {t: self.channel(t) for t in wanted}
         decs = {t: self.decoder(t) for t in wanted}
-        topic_of = {infos[t].id: t for t in wanted}
+        topic_of = {cid: t for t in wanted for cid in self.channel_ids(t)}
         states: dict[str, Any] = {}
         times: dict[str, list[np.ndarray]] = {t: [] for t in wanted}
         for t, keys in wanted.items():
-            cid = infos[t].id
-            total = sum(len(ref.index[cid][0]) for ref in self._scan.chunks
+            total = sum(len(ref.index[cid][0]) for cid, tt in topic_of.items() if tt == t for ref in self._scan.chunks
                         if ref.index and cid in ref.index and ref.offset not in self._bad_chunks)
             states[t] = decs[t].start(total, keys)
         found: list[Damage] = []

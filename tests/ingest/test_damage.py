@@ -287,3 +287,23 @@ def test_chunk_index_past_the_end_falls_back_to_linear_scan(counter_log: Path, t
         log = open_log(bad, cache_dir=False)
     assert not log._scan.used_summary
     np.testing.assert_array_equal(log.arrays("/counter")["index"], np.arange(2000))
+
+
+def test_two_channels_one_topic_are_merged_in_time_order(tmp_path: Path, helpers) -> None:
+    from mcap.writer import Writer
+
+    p = tmp_path / "two.mcap"
+    with open(p, "wb") as fh:
+        w = Writer(fh, chunk_size=1024)
+        w.start()
+        sid = w.register_schema("test_msgs/msg/Counter", "ros2msg", helpers.COUNTER_DEF.encode())
+        a = w.register_channel("/counter", "cdr", sid)
+        b = w.register_channel("/counter", "cdr", sid, metadata={"publisher": "second"})
+        for i in range(300):
+            w.add_message(a if i % 3 else b, log_time=i * 10, data=helpers.counter_payload(i), publish_time=0)
+        w.finish()
+    log = open_log(p, cache_dir=False)
+    got = log.arrays("/counter")
+    np.testing.assert_array_equal(got["index"], np.arange(300))
+    np.testing.assert_array_equal(got["log_time_ns"], np.arange(300) * 10)
+    np.testing.assert_array_equal(log.log_times("/counter"), np.arange(300) * 10)
