@@ -4,7 +4,9 @@
 is cheap: nothing is decompressed when the summary is intact. ``arrays(topic)`` then reads
 only the chunks holding that topic, one at a time, and decodes its messages with the
 channel's decoder (:mod:`analysis.ingest.decoders`), through the Parquet cache
-(:mod:`analysis.ingest.cache`) unless ``cache_dir=False``.
+(:mod:`analysis.ingest.cache`) unless ``cache_dir=False``. ``read(topics)`` does the same for
+several topics in one pass over the chunks (each chunk decompressed once), which is what a
+caller wanting most of a log should use.
 
 Damage found at open (truncation, a bad summary, unparsable records) is in ``log.damage`` and
 announced by one :class:`~analysis.ingest.errors.DamageWarning`. A chunk whose content is bad

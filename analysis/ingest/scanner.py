@@ -15,9 +15,12 @@ file without a footer, and no reader we know continues past a bad chunk):
    counts of the indexes equal the Statistics record, the summary is trusted: the chunk list
    and per-channel message offsets come from it without decompressing anything.
 2. **Linear scan otherwise.** Any failure above is recorded as damage (kind ``summary``,
-   ``footer``) and the data section is read record by record from byte 8. Chunks are
-   decompressed, CRC-checked and their records parsed to learn schemas, channels and message
-   offsets; messages outside chunks are gathered into pseudo-chunks ("loose" runs).
+   ``footer``) and the data section is read record by record from byte 8 (record headers
+   only: bodies are read when needed). A chunk followed by MessageIndex records that name
+   only channels already known is kept as indexed, without decompressing it now; any other
+   chunk (the first ones, which carry the Schema and Channel records; one cut off before its
+   indexes) is decompressed, CRC-checked and parsed to learn schemas, channels and message
+   offsets. Messages outside chunks are gathered into pseudo-chunks ("loose" runs).
    - A record whose declared length runs past the end of the file ends the scan: damage kind
      ``truncated`` (where the file ends, which record was cut, its time range when its
      header survived). Every complete chunk before it is kept.
@@ -27,9 +30,12 @@ file without a footer, and no reader we know continues past a bad chunk):
    - A chunk that does not decompress, fails its CRC or whose inner records do not parse is
      skipped (kind ``chunk``) with its channels, time range and count taken from the
      MessageIndex records that follow it (or the summary's ChunkIndex); other chunks go on.
-3. **Chunk content is checked when read.** With a trusted summary nothing is decompressed at
-   open; a chunk's CRC is checked when it is first read (:func:`read_chunk`), and a failure
-   there raises :class:`ChunkError`, which the caller records as damage.
+3. **Chunk content is checked when read.** Chunks kept as indexed (all of them with a
+   trusted summary) are decompressed and CRC-checked when first read (:func:`read_chunk`); a
+   failure raises :class:`ChunkError`, which the caller records as damage with the counts of
+   the index. MessageIndex records have no CRC: :func:`locate_messages` rejects offsets that
+   do not point at non-overlapping message records of their channel, and the caller then
+   parses the (CRC-checked) chunk itself instead (:func:`parse_records`).
 
 Only file offsets, headers and index arrays are held; chunk data is read and decompressed one
 chunk at a time.
