@@ -41,8 +41,8 @@ def run_nightly(template: str | Path | None = None, *, logs: str | Path | None =
     from analysis.report.wiki_check import check_wiki
 
     result = run_checkin(template, logs=logs, jobs=jobs, scheduler=scheduler, date=date, progress=progress)
+    verdicts = adjudicate(result.checkin_dir)  # first, so the report shows the recorded verdicts
     report = write_report(result.checkin_dir, pdf=pdf)
-    verdicts = adjudicate(result.checkin_dir)
     wiki = Path(wiki_dir) if wiki_dir else None
     placed = place(result.checkin_dir, wiki_dir=wiki)
     problems = check_wiki(wiki, checkin_dir=result.checkin_dir)
