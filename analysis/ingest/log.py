@@ -119,7 +119,7 @@ class Log:
         lost = sum(d.count or 0 for d in items)
         first = items[0].detail
         more = f" (+{len(items) - 1} more problems)" if len(items) > 1 else ""
-        counted = f"; {lost} messages known lost" if lost else ""
+        counted = f"; {lost} messages known lost" if lost and len(items) > 1 else ""
         warnings.warn(f"{self.path}: damaged log: {first}{more}{counted}; see Log.damage", DamageWarning, stacklevel=3)
 
     @property

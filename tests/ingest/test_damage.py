@@ -111,10 +111,11 @@ def test_flipped_byte_without_summary_uses_message_indexes_for_the_count(counter
     end = chunks[-1].chunk_start_offset + chunks[-1].chunk_length  # drop summary and footer too
     bad = tmp_path / "flip_nosummary.mcap"
     bad.write_bytes(bytes(data[:end]))
-    with pytest.warns(DamageWarning):
+    with pytest.warns(DamageWarning, match="no footer"):
         log = open_log(bad, cache_dir=False)
     lost = _expected(c.message_start_time, c.message_end_time)
-    a = log.arrays("/counter")
+    with pytest.warns(DamageWarning, match="does not decompress|CRC"):  # found when the chunk is read
+        a = log.arrays("/counter")
     np.testing.assert_array_equal(a["index"], np.setdiff1d(_expected(times_hi=chunks[-1].message_end_time), lost))
     d = [x for x in log.damage if x.kind == "chunk"][0]
     assert d.count == len(lost) + int(np.sum(lost % 10 == 0))
