@@ -128,7 +128,7 @@ class ColumnCache:
         meta = {"key": key, "version": DECODER_VERSION, "rows": rows, "columns": metas, "damage": damage}
         table = pa.table(arrays, names=[f"c{i}" for i in range(len(arrays))]).replace_schema_metadata({_META: orjson.dumps(meta)})
         bio = io.BytesIO()
-        pq.write_table(table, bio)
+        pq.write_table(table, bio, compression="zstd")
         try:
             atomic_write_bytes(self._path(key), bio.getvalue())
         except IngestError:

@@ -70,8 +70,10 @@ def _rate(times: np.ndarray) -> float | None:
 class Log:
     """An opened MCAP log. See :func:`open_log`."""
 
-    def __init__(self, path: str | os.PathLike, cache_dir: str | os.PathLike | bool | None = None) -> None:
+    def __init__(self, path: str | os.PathLike, cache_dir: str | os.PathLike | bool | None = None,
+                 cache_fixed: bool = False) -> None:
         self.path = Path(path)
+        self._cache_fixed = cache_fixed
         self._scan = sc.scan(self.path)
         if cache_dir is None:
             cache_dir = REPO_ROOT / "logs" / ".cache"
@@ -80,6 +82,7 @@ class Log:
         self._times: dict[int, np.ndarray] = {}
         self.damage: list[Damage] = list(self._scan.damage)
         self._bad_chunks: set[int] = set()
+        self._bypassed = 0
         self._build_channels()
         self._check_counts()
         if self.damage:
@@ -137,7 +140,9 @@ class Log:
     @property
     def cache_stats(self) -> dict[str, int]:
         """Cache hits, misses, writes, corrupt entries rebuilt, columns not cacheable."""
-        return dict(self._cache.stats) if self._cache else {"hits": 0, "misses": 0, "writes": 0, "corrupt": 0, "skipped": 0}
+        stats = dict(self._cache.stats) if self._cache else {"hits": 0, "misses": 0, "writes": 0, "corrupt": 0, "skipped": 0}
+        stats["bypassed"] = self._bypassed
+        return stats
 
     @functools.cached_property
     def sha256(self) -> str:
@@ -363,7 +368,9 @@ class Log:
             dec = self.decoder(topic)
             f = fields.get(topic)
             keys = self._select(topic, dec.leaf_keys, f) if dec.leaf_keys is not None else None
-            if self._cache is not None:
+            if self._cache is not None and dec.fast and not self._cache_fixed:
+                self._bypassed += 1  # decoding a fixed layout is as fast as reading it back
+            elif self._cache is not None:
                 cache_keys[topic] = self._cache.entry_key(self.sha256, topic, keys if f is not None else None)
                 hit = self._cache.get(cache_keys[topic])
                 if hit is not None:
@@ -417,13 +424,18 @@ class Log:
         return list(self.damage)
 
 
-def open_log(path: str | os.PathLike, cache_dir: str | os.PathLike | bool | None = None) -> Log:
+def open_log(path: str | os.PathLike, cache_dir: str | os.PathLike | bool | None = None,
+             cache_fixed: bool = False) -> Log:
     """Open the MCAP log at ``path``.
 
     Args:
         path: the ``.mcap`` file.
         cache_dir: folder of the Parquet column cache; None for ``logs/.cache`` under the
             repository, False to disable caching.
+        cache_fixed: also cache channels of fixed-layout types. Off by default: they decode
+            at about twice the decompression time, as fast as Parquet reads them back, while a
+            cache miss costs a full sha256, a Parquet write and an fsync (BENCHMARKS.md,
+            Ingest); ``cache_stats["bypassed"]`` counts the topics that skipped the cache.
 
     Returns:
         A :class:`Log`; damage recovered from is in ``log.damage`` (and a ``DamageWarning``).
@@ -431,4 +443,4 @@ def open_log(path: str | os.PathLike, cache_dir: str | os.PathLike | bool | None
     Raises:
         IngestError: the file is missing, not an MCAP file, or unreadable.
     """
-    return Log(path, cache_dir=cache_dir)
+    return Log(path, cache_dir=cache_dir, cache_fixed=cache_fixed)

@@ -13,21 +13,21 @@ from analysis.provenance import sha256_file
 def test_hit_then_invalidation(make_log, tmp_path: Path) -> None:
     cache = tmp_path / "cache"
     p = make_log("a.mcap", n=500)
-    first = open_log(p, cache_dir=cache)
+    first = open_log(p, cache_dir=cache, cache_fixed=True)
     a = first.arrays("/counter")
     assert first.cache_stats["misses"] == 1 and first.cache_stats["writes"] == 1
     assert first.sha256 == sha256_file(p)
-    second = open_log(p, cache_dir=cache)
+    second = open_log(p, cache_dir=cache, cache_fixed=True)
     b = second.arrays("/counter")
     assert second.cache_stats["hits"] == 1 and second.cache_stats["misses"] == 0
     for k in a:
         np.testing.assert_array_equal(a[k], b[k])
         assert a[k].dtype == b[k].dtype
     # a different selection is its own entry
-    assert open_log(p, cache_dir=cache).arrays("/counter", ["value"]).keys() == {"log_time_ns", "value"}
+    assert open_log(p, cache_dir=cache, cache_fixed=True).arrays("/counter", ["value"]).keys() == {"log_time_ns", "value"}
     # rewrite the log with other content: decoded again, new values
     make_log("a.mcap", n=300)
-    third = open_log(p, cache_dir=cache)
+    third = open_log(p, cache_dir=cache, cache_fixed=True)
     c = third.arrays("/counter")
     assert third.cache_stats["misses"] == 1 and len(c["index"]) == 300
 
@@ -35,22 +35,22 @@ def test_hit_then_invalidation(make_log, tmp_path: Path) -> None:
 def test_corrupt_entry_is_rebuilt(make_log, tmp_path: Path) -> None:
     cache = tmp_path / "cache"
     p = make_log("a.mcap", n=400)
-    open_log(p, cache_dir=cache).arrays("/counter")
+    open_log(p, cache_dir=cache, cache_fixed=True).arrays("/counter")
     entries = list((cache / "columns").rglob("*.parquet"))
     assert len(entries) == 1
     entries[0].write_bytes(entries[0].read_bytes()[:100])  # half-written by something else
-    log = open_log(p, cache_dir=cache)
+    log = open_log(p, cache_dir=cache, cache_fixed=True)
     a = log.arrays("/counter")
     assert log.cache_stats["corrupt"] == 1 and log.cache_stats["writes"] == 1
     np.testing.assert_array_equal(a["value"], np.arange(400) * 0.5)
-    assert open_log(p, cache_dir=cache).arrays("/counter") is not None
+    assert open_log(p, cache_dir=cache, cache_fixed=True).arrays("/counter") is not None
     assert not [f for f in entries[0].parent.iterdir() if f.name.endswith(".tmp")]
 
 
 def test_strings_and_ragged_round_trip(rosbag2_dir: Path, tmp_path: Path) -> None:
     p = rosbag2_dir / "rosbag2_cpp/test/rosbag2_cpp/bags/only_services.mcap"
     cache = tmp_path / "cache"
-    a = open_log(p, cache_dir=cache).arrays("/add_two_ints/_service_event")
+    a = open_log(p, cache_dir=cache).arrays("/add_two_ints/_service_event")  # general path: cached by default
     log = open_log(p, cache_dir=cache)
     b = log.arrays("/add_two_ints/_service_event")
     assert log.cache_stats["hits"] == 1
@@ -74,3 +74,13 @@ def test_fast_key_tracks_mtime(make_log, tmp_path: Path) -> None:
     st = os.stat(p)
     os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns + 1))
     assert fast_key(p) != k1
+
+
+def test_fixed_layout_bypasses_the_cache_by_default(make_log, tmp_path: Path) -> None:
+    cache = tmp_path / "cache"
+    p = make_log("a.mcap", n=100)
+    log = open_log(p, cache_dir=cache)
+    log.arrays("/counter")
+    log.arrays("/slow")
+    assert log.cache_stats["bypassed"] == 2 and log.cache_stats["writes"] == 0
+    assert not (cache / "columns").exists()

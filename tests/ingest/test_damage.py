@@ -244,9 +244,9 @@ def test_cache_hit_keeps_the_damage_report(counter_log: Path, tmp_path: Path) ->
     cache = tmp_path / "cache"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DamageWarning)
-        first = open_log(bad, cache_dir=cache)
+        first = open_log(bad, cache_dir=cache, cache_fixed=True)
         a = first.arrays("/counter")
-        second = open_log(bad, cache_dir=cache)
+        second = open_log(bad, cache_dir=cache, cache_fixed=True)
         b = second.arrays("/counter")
     assert second.cache_stats["hits"] == 1
     np.testing.assert_array_equal(a["index"], b["index"])
