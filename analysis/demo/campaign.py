@@ -13,6 +13,7 @@ import os
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from tqdm import tqdm
 
@@ -20,13 +21,16 @@ from analysis.demo.config import CampaignError, RunSpec, load_campaign
 from analysis.errors import CheckinError
 from analysis.provenance import REPO_ROOT
 
+if TYPE_CHECKING:
+    from analysis.robot import RobotModel
+
 #: The demo campaign shipped with the repository.
 DEFAULT_CAMPAIGN = REPO_ROOT / "analysis_YAMLs" / "campaigns" / "demo.yaml"
 
-_ROBOT = None
+_ROBOT: RobotModel | None = None
 
 
-def _robot():
+def _robot() -> RobotModel:
     """One robot model per process (cheap, but its data buffer is reused across runs)."""
     global _ROBOT
     if _ROBOT is None:

@@ -15,7 +15,6 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -186,8 +185,3 @@ def write_run(result: RunResult, spec: RunSpec, path: str | Path) -> Path:
         OutputError: the folder cannot be written (the previous file, if any, is kept).
     """
     return atomic_write_bytes(path, encode_run(result, spec))
-
-
-def params_of(meta: Mapping[str, str]) -> dict[str, Any]:
-    """The resolved parameters from a ``breve_run`` metadata map."""
-    return json.loads(meta["params"])

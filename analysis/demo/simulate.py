@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from analysis.demo.controller import Controller, quat_to_rotation
 from analysis.demo.mission import Mission
@@ -49,14 +50,14 @@ class RunResult:
 
 
 def _rotation_to_quat(R: np.ndarray) -> np.ndarray:
-    import pinocchio as pin
-
+    """Unit quaternion ``x y z w`` of a rotation matrix."""
     quat = pin.Quaternion(R)
     quat.normalize()
     return np.array([quat.x, quat.y, quat.z, quat.w])
 
 
 def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle between two vectors (robust near 0 and pi)."""
     return float(np.arctan2(np.linalg.norm(np.cross(a, b)), float(a @ b)))
 
 
