@@ -175,6 +175,15 @@ _KINDS: dict[str, tuple[str, Any]] = {
 }
 
 
+_SWITCH = {"on": True, "off": False, "true": True, "false": False}
+
+
+def normalize(flat: dict[str, Any]) -> dict[str, Any]:
+    """Switch parameters written as the strings ``"on"``/``"off"`` become booleans."""
+    return {k: (_SWITCH[v.lower()] if PARAMETERS.get(k) == "bool" and isinstance(v, str) and v.lower() in _SWITCH
+                else v) for k, v in flat.items()}
+
+
 def check_base(doc: YamlDoc, base: Mapping[str, Any]) -> None:
     """The base config names every simulator parameter, nothing else, each of the right kind.
 
@@ -228,7 +237,7 @@ def load_campaign(path: str | os.PathLike) -> Campaign:
         top = check_fields(doc, (), doc.data, _TOP, what="a campaign")
     except YamlError as err:
         raise CampaignError(str(err)) from None
-    base = flatten(top["base"])
+    base = normalize(flatten(top["base"]))
     check_base(doc, base)
     variants: dict[str, dict[str, Any]] = {}
     for name, overrides in top["variants"].items():
@@ -238,7 +247,7 @@ def load_campaign(path: str | os.PathLike) -> Campaign:
         overrides = overrides or {}
         if not isinstance(overrides, dict):
             raise CampaignError(str(doc.error(where, "expected a mapping of dotted keys to values")))
-        flat = flatten(overrides)
+        flat = normalize(flatten(overrides))
         for key, value in flat.items():
             if key not in base:
                 raise CampaignError(str(doc.error(where, f"variant '{name}' overrides '{key}', which is not a key of "

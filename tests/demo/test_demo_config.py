@@ -79,6 +79,14 @@ def test_bad_campaigns_fail_with_one_line(tmp_path, text, needle):
     assert needle in str(err.value) and "\n" not in str(err.value)
 
 
+def test_targeting_can_be_written_on_off(tmp_path):
+    text = GOOD + '  quoted_off: {mission.targeting: "off"}\n  bare_off: {mission.targeting: off}\n'
+    camp = load_campaign(write(tmp_path, text.replace("targeting: true", 'targeting: "on"')))
+    assert camp.params("incumbent")["mission.targeting"] is True
+    assert camp.params("quoted_off")["mission.targeting"] is False
+    assert camp.params("bare_off")["mission.targeting"] is False
+
+
 def test_unknown_variant_and_bad_cli_values(tmp_path):
     camp = load_campaign(write(tmp_path, GOOD))
     with pytest.raises(CampaignError, match="no variant 'low_onst'.*did you mean 'low_onset'"):
