@@ -71,13 +71,18 @@ def main(args: argparse.Namespace) -> int:
     rep = nightly.report
     print(f"report:    {rep.pdf_path or rep.tex_path}" + (f"  (PDF skipped: {rep.pdf_skipped_reason})" if rep.pdf_skipped_reason else ""))
     print(f"wiki:      {len(nightly.placed.changed)} file(s) updated, {len(nightly.placed.blocks)} evidence block(s)")
+    for why in nightly.placed.skipped:
+        print(f"  not placed (left as it was): {why}")
+    failures = []
     if nightly.wiki_problems:
         print(f"wiki-check: {len(nightly.wiki_problems)} problem(s):", file=sys.stderr)
         for p in nightly.wiki_problems:
             print(f"  {p}", file=sys.stderr)
-        return 1
-    print("wiki-check: OK")
+        failures.append("wiki-check found problems")
+    else:
+        print("wiki-check: OK")
     if rejected and args.fail_on_reject:
-        print("nightly: a claim was REJECTed (--fail-on-reject)", file=sys.stderr)
-        return 1
-    return 0
+        failures.append("a claim was REJECTed (--fail-on-reject)")
+    for why in failures:
+        print(f"nightly: {why}", file=sys.stderr)
+    return 1 if failures else 0

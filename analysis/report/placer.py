@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import urllib.parse
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,11 +46,17 @@ class PlaceError(CheckinError):
     """Evidence that cannot be placed: a missing figure or verdict, an unsafe path."""
 
 
+class BlockUnfilled(PlaceError):
+    """One block asks for what this check-in lacks (a variant, metric, figure or verdict):
+    that block is left as it was and reported; the others are placed."""
+
+
 @dataclass
 class PlaceResult:
     changed: list[Path] = field(default_factory=list)   # files whose bytes changed
     assets: list[Path] = field(default_factory=list)    # every asset the blocks use
     blocks: list[str] = field(default_factory=list)     # "page#id" placed
+    skipped: list[str] = field(default_factory=list)    # blocks left as they were, and why
 
 
 def _inside(root: Path, target: Path, what: str) -> Path:
@@ -91,24 +98,26 @@ def _verdicts(checkin: Checkin) -> dict[str, dict[str, Any]]:
 
 def _plan_block(checkin: Checkin, block: Block, wiki: Path, prov: dict[str, Any],
                 verdicts: dict[str, dict[str, Any]], assets: dict[Path, tuple[bytes, Path]]) -> str:
+    mine: dict[Path, tuple[bytes, Path]] = {}  # joins ``assets`` only if the whole block can be filled
     for fig in block.figures:
         f = checkin.figure(fig)
         if f is None or f.png is None:
             have = ", ".join(x.name for x in checkin.figures) or "none"
-            raise PlaceError(f"{block.where}: figure '{fig}' is not in check-in {checkin.path} (it has: {have})")
+            raise BlockUnfilled(f"{block.where}: figure '{fig}' is not in check-in {checkin.path} (it has: {have})")
         target = wiki / "assets" / check_name(asset_name(checkin.experiment, fig), block.where, "asset")
-        assets[target] = (f.png.read_bytes(), f.png)
+        mine[target] = (f.png.read_bytes(), f.png)
     missing = [m for m in block.metrics if m not in checkin.metric_names]
     if missing:
-        raise PlaceError(f"{block.where}: metric(s) {', '.join(missing)} not in {checkin.path / 'metrics.json'}")
+        raise BlockUnfilled(f"{block.where}: metric(s) {', '.join(missing)} not in {checkin.path / 'metrics.json'}")
     unknown = [v for v in block.variants if v not in checkin.variants]
     if unknown:
-        raise PlaceError(f"{block.where}: variant(s) {', '.join(unknown)} not in check-in {checkin.path}")
+        raise BlockUnfilled(f"{block.where}: variant(s) {', '.join(unknown)} not in check-in {checkin.path}")
     if block.claims and checkin.verdicts is None:
-        raise PlaceError(f"{block.where}: asks for claim verdicts but {checkin.path / 'verdicts.json'} is missing; run `checkin adjudicate` first")
+        raise BlockUnfilled(f"{block.where}: asks for claim verdicts but {checkin.path / 'verdicts.json'} is missing; run `checkin adjudicate` first")
     absent = [c for c in block.claims if c not in verdicts]
     if absent:
-        raise PlaceError(f"{block.where}: claim(s) {', '.join(absent)} not adjudicated in {checkin.path / 'verdicts.json'}")
+        raise BlockUnfilled(f"{block.where}: claim(s) {', '.join(absent)} not adjudicated in {checkin.path / 'verdicts.json'}")
+    assets.update(mine)
     assets_rel = os.path.relpath(wiki / "assets", block.page.parent).replace(os.sep, "/")
     return render_body(checkin, block, assets_rel=assets_rel, prov=prov, verdicts=verdicts)
 
@@ -128,10 +137,13 @@ def place(checkin_dir: Path, *, wiki_dir: Path | None = None) -> PlaceResult:
     Returns:
         :class:`PlaceResult`: the files whose bytes changed, the assets used, the blocks placed.
 
+    A block asking for something the check-in lacks (a check-in of a subset of the
+    variants, say) is left as it was and listed in ``PlaceResult.skipped``; wiki-check then
+    reports it as placed from an older check-in.
+
     Raises:
-        PlaceError / EvidenceError / CheckinDataError: a block asks for something the
-            check-in lacks, a malformed marker, or a path that would leave the wiki;
-            raised before anything is written.
+        PlaceError / EvidenceError / CheckinDataError: a malformed marker or a path that
+            would leave the wiki; raised before anything is written.
     """
     checkin = load_checkin(checkin_dir)
     wiki = Path(wiki_dir) if wiki_dir is not None else DEFAULT_WIKI
@@ -156,7 +168,11 @@ def place(checkin_dir: Path, *, wiki_dir: Path | None = None) -> PlaceResult:
             for block in blocks:
                 if block.experiment and block.experiment != checkin.experiment:
                     continue
-                bodies[block.begin] = _plan_block(checkin, block, wiki, prov_block, verdicts, assets)
+                try:
+                    bodies[block.begin] = _plan_block(checkin, block, wiki, prov_block, verdicts, assets)
+                except BlockUnfilled as err:  # left as it was; wiki-check reports it as stale
+                    result.skipped.append(str(err))
+                    continue
                 result.blocks.append(f"{page.relative_to(wiki)}#{block.id}")
             if bodies:
                 new = replace_bodies(text, bodies).encode("utf-8")
@@ -179,6 +195,8 @@ def main(args: argparse.Namespace) -> int:
     """``checkin place CHECKIN_DIR [--wiki DIR]``."""
     res = place(Path(args.checkin_dir), wiki_dir=Path(args.wiki) if args.wiki else None)
     print(f"placed {len(res.blocks)} evidence block(s), {len(res.assets)} asset(s); {len(res.changed)} file(s) changed")
+    for why in res.skipped:
+        print(f"  not placed (left as it was): {why}", file=sys.stderr)
     for p in res.changed:
         print(f"  {p}")
     return 0

@@ -104,14 +104,25 @@ def test_refuses_symlinked_assets_folder(checkin_dir: Path, tmp_path: Path) -> N
     assert list(outside.iterdir()) == []
 
 
-def test_missing_verdicts_or_figure_is_a_clear_error(checkin_dir: Path, tmp_path: Path) -> None:
+def _snapshot(wiki: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(wiki)): p.read_bytes() for p in sorted(wiki.rglob("*")) if p.is_file() and p.name != ".lock"}
+
+
+def test_a_block_asking_for_what_the_checkin_lacks_is_left_as_it_was(checkin_dir: Path, tmp_path: Path) -> None:
     wiki = _wiki(tmp_path)
-    with pytest.raises(PlaceError, match="verdicts.json is missing; run `checkin adjudicate`"):
-        place(checkin_dir, wiki_dir=wiki)
+    before = _snapshot(wiki)
+    res = place(checkin_dir, wiki_dir=wiki)
+    assert res.blocks == [] and res.changed == []
+    assert any("verdicts.json is missing; run `checkin adjudicate`" in why for why in res.skipped)
+    assert _snapshot(wiki) == before
     adjudicate(checkin_dir)
     wiki2 = _wiki(tmp_path / "w2", PAGE.replace("tracking_overlay", "no_such_figure"))
-    with pytest.raises(PlaceError, match="figure 'no_such_figure' is not in check-in"):
-        place(checkin_dir, wiki_dir=wiki2)
+    before = _snapshot(wiki2)
+    res = place(checkin_dir, wiki_dir=wiki2)
+    assert any("figure 'no_such_figure' is not in check-in" in why for why in res.skipped)
+    assert _snapshot(wiki2) == before
+    # and wiki-check does not call such a wiki healthy
+    assert check_wiki(wiki2)
 
 
 def test_wiki_check_catches_stale_number_missing_asset_and_orphans(checkin_dir: Path, tmp_path: Path) -> None:
