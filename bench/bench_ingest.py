@@ -202,6 +202,30 @@ def memory(path: Path) -> dict[str, float]:
     return json.loads(out.stdout)
 
 
+def cache_timings(path: Path, topics: list[str], repeats: int, cache_fixed: bool) -> dict[str, float]:
+    """Seconds for a cache miss (fresh cache folder: sha256 + decode + Parquet write) and a hit."""
+    import shutil
+    import tempfile
+
+    from analysis.ingest import open_log
+
+    d = tempfile.mkdtemp(prefix="ingest-cache-", dir=DATA)
+    try:
+        t0 = time.perf_counter()
+        open_log(path, cache_dir=d, cache_fixed=cache_fixed).read(topics)
+        miss = time.perf_counter() - t0
+
+        def hit() -> None:
+            log = open_log(path, cache_dir=d, cache_fixed=cache_fixed)
+            log.read(topics)
+            assert log.cache_stats["hits"] == len(topics)
+        t_hit = median_time(hit, repeats)
+        t_nocache = median_time(lambda: open_log(path, cache_dir=False).read(topics), repeats)
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
+    return {"miss_s": miss, "hit_s": t_hit, "no_cache_s": t_nocache}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
@@ -237,6 +261,10 @@ def main() -> None:
         res[name] = r
     general = ["/bench/varlen", "/breve/mission/phase"]
     res["general"] = {"topics": general, **general_pairs(MULTI, general, args.subset, args.repeats)}
+    res["cache"] = {
+        "flat_fixed (cache_fixed=True)": cache_timings(FLAT, ["/bench/flat"], args.repeats, True),
+        "multi_general": cache_timings(MULTI, general, args.repeats, False),
+    }
     print(json.dumps(res, indent=2))
 
 

@@ -165,6 +165,12 @@ def _to_arrow(arr: np.ndarray) -> tuple[Any, dict[str, Any]]:
             values = np.concatenate(items) if items else np.zeros(0, dt)
             return (pa.LargeListArray.from_arrays(pa.array(offsets), pa.array(values.astype(dt))),
                     {"kind": "ragged", "dtype": dt})
+    if arr.ndim == 1 and all(isinstance(x, np.ndarray) and x.ndim == 1 and x.dtype == object
+                             and all(isinstance(y, str) for y in x) for x in items):
+        offsets = np.zeros(len(items) + 1, np.int64)
+        offsets[1:] = np.cumsum([len(x) for x in items])
+        values = pa.array([y for x in items for y in x], pa.string())
+        return pa.LargeListArray.from_arrays(pa.array(offsets), values), {"kind": "raggedstr"}
     raise CacheError("column of nested objects")
 
 
@@ -190,5 +196,14 @@ def _from_arrow(col: Any, meta: dict[str, Any]) -> np.ndarray:
         out = np.empty(len(col), dtype=object)
         for i in range(len(col)):
             out[i] = vals[offs[i]:offs[i + 1]].copy()
+        return out
+    if kind == "raggedstr":
+        offs = col.offsets.to_numpy()
+        vals = col.values.to_pylist()
+        out = np.empty(len(col), dtype=object)
+        for i in range(len(col)):
+            row = np.empty(int(offs[i + 1] - offs[i]), dtype=object)
+            row[:] = vals[offs[i]:offs[i + 1]]
+            out[i] = row
         return out
     raise ValueError(f"unknown column kind {kind}")

@@ -84,3 +84,29 @@ def test_fixed_layout_bypasses_the_cache_by_default(make_log, tmp_path: Path) ->
     log.arrays("/slow")
     assert log.cache_stats["bypassed"] == 2 and log.cache_stats["writes"] == 0
     assert not (cache / "columns").exists()
+
+
+def test_ragged_strings_and_sequences_round_trip(tmp_path: Path) -> None:
+    from mcap_ros2.writer import Writer as Ros2Writer
+
+    text = "string name\nstring[] tags\nfloat64[] xs\nint32[2] pair\nstring[2] two\n"
+    rng = np.random.default_rng(4)
+    msgs = [{"name": f"n{i}", "tags": [f"t{j}" for j in range(i % 3)], "xs": list(rng.normal(size=i % 4)),
+             "pair": [i, -i], "two": ["a", str(i)]} for i in range(30)]
+    p = tmp_path / "r.mcap"
+    with open(p, "wb") as fh:
+        w = Ros2Writer(fh)
+        sc = w.register_msgdef("t/msg/R", text)
+        for i, m in enumerate(msgs):
+            w.write_message("/r", sc, m, log_time=i, publish_time=i)
+        w.finish()
+    cache = tmp_path / "cache"
+    a = open_log(p, cache_dir=cache).arrays("/r")
+    log = open_log(p, cache_dir=cache)
+    b = log.arrays("/r")
+    assert log.cache_stats["hits"] == 1 and log.cache_stats["skipped"] == 0
+    assert [list(x) for x in b["tags"]] == [m["tags"] for m in msgs]
+    for i, m in enumerate(msgs):
+        np.testing.assert_array_equal(b["xs"][i], m["xs"])
+    assert b["two"].shape == (30, 2) and b["two"][7, 1] == "7"
+    np.testing.assert_array_equal(b["pair"], a["pair"])
