@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from analysis.errors import CheckinError
-from analysis.fsutil import DIR_MODE, OutputError, atomic_write_bytes, atomic_write_text, file_lock
+from analysis.fsutil import DIR_MODE, OutputError, atomic_write_bytes, atomic_write_text, file_lock, replace_dir
 from analysis.provenance import REPO_ROOT, now_iso, sha256_bytes, sha256_file, stamp
 
 DEMO_TEMPLATE = REPO_ROOT / "analysis_YAMLs" / "templates" / "checkin.yaml"
@@ -265,7 +265,8 @@ def run_checkin(
     checkin_id = f"checkin_{clock_id(when)}"
     final = Path(out) if out else run_dir / checkin_id
 
-    with file_lock(day_dir / ".checkin.lock") if not out else contextlib.nullcontext():
+    with _output_locks(day_dir, final, dated=not out):
+        _clear_stale(final)
         staging = _staging_dir(final)
         try:
             figures = _figures_cached(template, results, staging / "figures", cache, keys)
@@ -330,6 +331,27 @@ def _json_default(o: Any) -> Any:
     return str(o)
 
 
+@contextlib.contextmanager
+def _output_locks(day_dir: Path, final: Path, *, dated: bool) -> Iterator[None]:
+    """The day's lock in the dated layout (one check-in of a day at a time), and always a lock
+    on the final folder itself, so two check-ins into the same ``--out`` cannot interleave."""
+    with contextlib.ExitStack() as stack:
+        if dated:
+            stack.enter_context(file_lock(day_dir / ".checkin.lock"))
+        stack.enter_context(file_lock(final.parent / f".{final.name}.lock"))
+        yield
+
+
+def _clear_stale(final: Path) -> None:
+    """Remove staging and swapped-out folders a killed check-in left beside ``final``.
+
+    Only called under ``final``'s lock, so no live check-in is writing any of them.
+    """
+    for p in final.parent.glob(f".{globmod.escape(final.name)}.*"):
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+
+
 def _staging_dir(final: Path) -> Path:
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
@@ -341,14 +363,9 @@ def _staging_dir(final: Path) -> Path:
 
 
 def _swap_in(staging: Path, final: Path) -> None:
-    """Replace ``final`` with ``staging`` so readers see the old or the new folder, whole."""
-    old = None
-    if final.exists():
-        old = final.with_name(f".{final.name}.old-{os.getpid()}")
-        os.replace(final, old)
-    os.replace(staging, final)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    """Replace ``final`` with ``staging`` so readers see the old or the new folder, whole
+    (exchanged in one step: :func:`analysis.fsutil.replace_dir`)."""
+    replace_dir(staging, final)
 
 
 def _write_tables(folder: Path, records: list[dict[str, Any]]) -> None:
