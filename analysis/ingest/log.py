@@ -75,9 +75,9 @@ class Log:
         self.path = Path(path)
         self._cache_fixed = cache_fixed
         self._scan = sc.scan(self.path)
-        if cache_dir is None:
+        if cache_dir is None or cache_dir is True:
             cache_dir = REPO_ROOT / "logs" / ".cache"
-        self._cache = ColumnCache(cache_dir) if cache_dir not in (False,) else None
+        self._cache = ColumnCache(cache_dir) if cache_dir is not False else None
         self._decoders: dict[int, ChannelDecoder | LogError] = {}
         self._times: dict[int, np.ndarray] = {}
         self.damage: list[Damage] = list(self._scan.damage)
@@ -308,6 +308,8 @@ class Log:
                 cols = decs[t].finish(states[t])
             except IngestError as err:
                 raise LogError(f"{self.path}: channel {t}: {err}") from err
+            except (ValueError, TypeError, OverflowError) as err:  # values numpy cannot hold as columns
+                raise LogError(f"{self.path}: channel {t}: its values do not form columns ({err})") from err
             tt = np.concatenate(times[t]) if times[t] else np.zeros(0, np.int64)
             out = {"log_time_ns": tt.astype(np.int64, copy=False)}
             out.update(cols)
