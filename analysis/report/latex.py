@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from analysis.errors import CheckinError
-from analysis.fsutil import atomic_write_bytes, atomic_write_text
+from analysis.fsutil import atomic_write_bytes, atomic_write_text, file_lock
 from analysis.provenance import stamp
 from analysis.report.checkin_data import Checkin, load_checkin
 from analysis.report.render import TexSafe, render, tex_environment, tex_num, tex_pct
@@ -258,6 +258,17 @@ def _figure_file(index: int, name: str) -> str:
     return f"fig{index:02d}-{re.sub(r'[^A-Za-z0-9-]', '-', name)}.pdf"
 
 
+#: Lock file in a report folder, held while a report is written and compiled there.
+REPORT_LOCK = ".report.lock"
+
+
+def _clear_stale_compiles(out_dir: Path) -> None:
+    """Remove compile folders a killed report left (called under the folder's lock)."""
+    for p in out_dir.glob(".compile-*"):
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+
+
 def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
     """Write ``report.tex`` (and compile ``report.pdf``) for a check-in.
 
@@ -288,24 +299,27 @@ def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
         except CheckinError as err:  # the report still shows the metrics and figures
             verdicts, claims_error = [], str(err)
     out_dir = report_dir(checkin)
-    figure_files: list[tuple[str, str]] = []
-    assets: list[Path] = []
-    for i, fig in enumerate(checkin.figures, start=1):
-        if fig.pdf is None:
-            continue
-        dest = out_dir / _figure_file(i, fig.name)
-        atomic_write_bytes(dest, fig.pdf.read_bytes())
-        figure_files.append((fig.name, dest.name))
-        assets.append(dest)
-    context = build_context(checkin, verdicts, recorded, figure_files)
-    context["claims_error"] = claims_error
-    tex = render(tex_environment(), "report.tex.j2", **context)
-    tex_path = atomic_write_text(out_dir / "report.tex", tex)
-    if not pdf:
-        return ReportResult(tex_path, None, "--no-pdf: PDF not requested")
-    if shutil.which("latexmk") is None:
-        return ReportResult(tex_path, None, "no TeX engine (latexmk) installed: wrote report.tex only")
-    return ReportResult(tex_path, compile_pdf(tex_path, assets), None)
+    # one report of a folder at a time: a killed compile's .compile-* folder is then stale
+    with file_lock(out_dir / REPORT_LOCK):
+        _clear_stale_compiles(out_dir)
+        figure_files: list[tuple[str, str]] = []
+        assets: list[Path] = []
+        for i, fig in enumerate(checkin.figures, start=1):
+            if fig.pdf is None:
+                continue
+            dest = out_dir / _figure_file(i, fig.name)
+            atomic_write_bytes(dest, fig.pdf.read_bytes())
+            figure_files.append((fig.name, dest.name))
+            assets.append(dest)
+        context = build_context(checkin, verdicts, recorded, figure_files)
+        context["claims_error"] = claims_error
+        tex = render(tex_environment(), "report.tex.j2", **context)
+        tex_path = atomic_write_text(out_dir / "report.tex", tex)
+        if not pdf:
+            return ReportResult(tex_path, None, "--no-pdf: PDF not requested")
+        if shutil.which("latexmk") is None:
+            return ReportResult(tex_path, None, "no TeX engine (latexmk) installed: wrote report.tex only")
+        return ReportResult(tex_path, compile_pdf(tex_path, assets), None)
 
 
 def main(args: argparse.Namespace) -> int:

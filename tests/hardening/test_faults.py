@@ -151,14 +151,14 @@ def kill_campaign(w: World, proto: Path, stage: Stage, kills: int, seed: int) ->
     stage.after(w)
 
 
-@pytest.mark.parametrize("stage", ["checkin", "adjudicate", "place"])
+@pytest.mark.parametrize("stage", list(STAGES))
 def test_sigkill_leaves_old_or_new(world: World, world_proto, stage: str) -> None:
     kill_campaign(world, world_proto[1], STAGES[stage], DEFAULT_KILLS, seed=606)
 
 
 @pytest.mark.heavy
 @pytest.mark.parametrize("seed", [1, 2])
-@pytest.mark.parametrize("stage", ["checkin", "adjudicate", "place"])
+@pytest.mark.parametrize("stage", list(STAGES))
 def test_sigkill_sweep(world: World, world_proto, stage: str, seed: int) -> None:
     kill_campaign(world, world_proto[1], STAGES[stage], HEAVY_KILLS, seed=seed)
 
