@@ -103,9 +103,15 @@ def quat_to_rotation(quat_xyzw: np.ndarray) -> np.ndarray:
     return pin.Quaternion(w, x, y, z).toRotationMatrix()
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` for two 3-vectors (``np.cross`` costs ~30 us a call in its axis handling,
+    a quarter of a simulation step)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def turn_towards(axis: np.ndarray, direction: np.ndarray) -> np.ndarray:
     """Rotation vector turning unit ``axis`` onto unit ``direction`` the short way."""
-    cross = np.cross(axis, direction)
+    cross = cross3(axis, direction)
     s = np.linalg.norm(cross)
     angle = np.arctan2(s, float(axis @ direction))
     if s < 1e-12:

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from analysis.demo.controller import Controller, quat_to_rotation
+from analysis.demo.controller import Controller, cross3, quat_to_rotation
 from analysis.demo.mission import Mission
 from analysis.demo.plant import Plant
 from analysis.robot import RobotModel, maps, witnesses
@@ -58,7 +58,7 @@ def _rotation_to_quat(R: np.ndarray) -> np.ndarray:
 
 def _angle(a: np.ndarray, b: np.ndarray) -> float:
     """Angle between two vectors (robust near 0 and pi)."""
-    return float(np.arctan2(np.linalg.norm(np.cross(a, b)), float(a @ b)))
+    return float(np.arctan2(np.linalg.norm(cross3(a, b)), float(a @ b)))
 
 
 def simulate_run(params: Mapping[str, Any], seed: int = 0, *, robot: RobotModel | None = None,

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.demo.controller import Controller, ControllerError, turn_towards
+from analysis.demo.controller import Controller, ControllerError, cross3, turn_towards
 from analysis.demo.mission import APPROACH, OPERATIONAL, RETREAT, Mission, MissionError
 from analysis.demo.plant import Plant, PlantError
 from analysis.robot import RobotModel, maps
@@ -59,6 +59,12 @@ def test_bad_mission_parameters(params):
 
 
 unit = st.lists(st.floats(-1, 1), min_size=3, max_size=3).map(np.array).filter(lambda x: np.linalg.norm(x) > 0.1).map(lambda x: x / np.linalg.norm(x))
+
+
+@settings(max_examples=50, deadline=None)
+@given(unit, unit)
+def test_cross3_is_numpy_cross(a, b):
+    np.testing.assert_allclose(cross3(a, b), np.cross(a, b), atol=1e-15)
 
 
 @settings(max_examples=50, deadline=None)
