@@ -141,28 +141,27 @@ def process_run(log_path: str, template_path: str, cache_dir: str | None | bool 
                            "targeting": "unknown", "params": {}, "log": str(path), "sha256": None,
                            "status": "ok", "reasons": [], "damage": [], "witness_check": None, "samples": 0}
     out: dict[str, Any] = {"run": run, "records": [], "series": {}, "spans": {}}
+    log = None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # damage is reported through log.damage instead
             log = open_log(path, cache_dir=cache_dir)
-        run["sha256"] = log.sha256
-        ident = run_identity(log, template, path)
-        run.update({k: v for k, v in ident.items() if k != "reasons"})
-        run["reasons"] += ident["reasons"]
-        for d in log.damage:
-            run["damage"].append(_damage_dict(d))
-        if run["damage"]:
-            run["status"] = "damaged"
-            run["reasons"].append(f"damaged log: {len(run['damage'])} problem(s), e.g. {run['damage'][0].get('detail', '')}")
-        if decoder == "native":  # one pass over the chunks for every topic the template names
-            signals = evaluate_signals(template, log.arrays, source=str(path), read=log.read)
-        else:
-            signals = evaluate_signals(template, reference_fetch(path), source=str(path))
+            run["sha256"] = log.sha256
+            ident = run_identity(log, template, path)
+            run.update({k: v for k, v in ident.items() if k != "reasons"})
+            run["reasons"] += ident["reasons"]
+            if decoder == "native":  # one pass over the chunks for every topic the template names
+                signals = evaluate_signals(template, log.arrays, source=str(path), read=log.read)
+            else:
+                signals = evaluate_signals(template, reference_fetch(path), source=str(path))
     except CheckinError as err:
         run["status"] = "failed"
         run["reasons"].append(str(err))
         out["records"] = [_record(run, m, None, m.unit, 0, 0, "run failed") for m in template.metrics.values()]
         return out
+    finally:  # after decoding: a bad chunk is found (CRC) when it is first read
+        if log is not None:
+            _note_damage(run, log)
 
     run["samples"] = int(len(signals.t_s))
     for name, n in signals.n_unaligned.items():
@@ -210,6 +209,17 @@ def process_run(log_path: str, template_path: str, cache_dir: str | None | bool 
         if fig.shade and not isinstance(masks.get(fig.shade), CheckinError):
             out["spans"][fig.shade] = _spans(signals.t_s, masks[fig.shade])
     return out
+
+
+def _note_damage(run: dict[str, Any], log: Any) -> None:
+    run["damage"] = [_damage_dict(d) for d in log.damage]
+    if run["damage"]:
+        lost = sum(d.get("count") or 0 for d in run["damage"])
+        if run["status"] == "ok":
+            run["status"] = "damaged"
+        run["reasons"].append(f"damaged log: {len(run['damage'])} problem(s)"
+                              + (f", {lost} messages lost" if lost else "")
+                              + f", e.g. {run['damage'][0].get('detail', '')}")
 
 
 def _damage_dict(d: Any) -> dict[str, Any]:

@@ -192,3 +192,36 @@ def test_empty_logs_folder_is_a_clear_error(tmp_path: Path, capsys) -> None:
     code = cli_main(["run", "--logs", str(tmp_path), "--out", str(tmp_path / "o")])
     assert code == 2
     assert f"--logs {tmp_path}: no files matching '*.mcap'" in capsys.readouterr().err
+
+
+def _messages_in_chunk(path: Path, offset: int) -> int:
+    """Messages inside the chunk at ``offset``, counted with mcap's stream reader."""
+    from mcap.records import Chunk, Message
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    with open(path, "rb") as fh:
+        fh.seek(offset)
+        (chunk,) = [r for r, _ in zip(StreamReader(fh, skip_magic=True, emit_chunks=True).records, range(1))]
+    assert isinstance(chunk, Chunk)
+    return sum(isinstance(r, Message) for r in breakup_chunk(chunk))
+
+
+def test_a_bad_chunk_behind_an_intact_summary_marks_the_run_damaged(demo_logs: Path, tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    src = demo_logs / "low_onset.mcap"
+    with open(src, "rb") as fh:
+        chunks = make_reader(fh).get_summary().chunk_indexes
+    mid = chunks[len(chunks) // 2]
+    data = bytearray(src.read_bytes())
+    data[mid.chunk_start_offset + mid.chunk_length // 2] ^= 0xFF  # inside the compressed records: CRC fails
+    (logs / "low_onset.mcap").write_bytes(bytes(data))
+    res = run_checkin(DEMO_TEMPLATE, logs=logs, out=tmp_path / "c", cache_dir=False, jobs=1, progress=False)
+    (run,) = res.runs
+    assert run["status"] == "damaged"
+    lost = sum(d["count"] or 0 for d in run["damage"])
+    assert lost == _messages_in_chunk(src, mid.chunk_start_offset)
+    assert f"{lost} messages lost" in " ".join(run["reasons"])
+    assert _value(res.records, "low_onset", "pe_median") is not None  # the rest still counts
