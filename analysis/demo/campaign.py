@@ -27,17 +27,12 @@ if TYPE_CHECKING:
 #: The demo campaign shipped with the repository.
 DEFAULT_CAMPAIGN = REPO_ROOT / "analysis_YAMLs" / "campaigns" / "demo.yaml"
 
-_ROBOT: RobotModel | None = None
-
 
 def _robot() -> RobotModel:
     """One robot model per process (cheap, but its data buffer is reused across runs)."""
-    global _ROBOT
-    if _ROBOT is None:
-        from analysis.robot import RobotModel
+    from analysis.robot import shared_model
 
-        _ROBOT = RobotModel()
-    return _ROBOT
+    return shared_model()
 
 
 def run_one(spec: RunSpec, path: str | Path) -> Path:
