@@ -18,8 +18,9 @@ file without a footer, and no reader we know continues past a bad chunk):
    ``footer``) and the data section is read record by record from byte 8 (record headers
    only: bodies are read when needed). A chunk followed by MessageIndex records that name
    only channels already known is kept as indexed, without decompressing it now; any other
-   chunk (the first ones, which carry the Schema and Channel records; one cut off before its
-   indexes) is decompressed, CRC-checked and parsed to learn schemas, channels and message
+   chunk (the first ones, which carry the Schema and Channel records; one whose indexes were
+   cut off or interrupted by damage, since they may then name only some of its channels) is
+   decompressed, CRC-checked and parsed to learn schemas, channels and message
    offsets. Messages outside chunks are gathered into pseudo-chunks ("loose" runs).
    - A record whose declared length runs past the end of the file ends the scan: damage kind
      ``truncated`` (where the file ends, which record was cut, its time range when its
@@ -552,9 +553,11 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
     pending: _Pending | None = None
     loose: list[tuple[int, int]] = []  # (record offset, record length) of messages outside chunks
 
-    def settle() -> None:
+    def settle(interrupted: bool = False) -> None:
         nonlocal pending
         if pending is not None:
+            if interrupted:  # its message indexes may stop short of its channels: parse it
+                pending.index[-1] = (np.zeros(0, np.int64), np.zeros(0, np.int64))
             _settle(fh, scan, pending)
             pending = None
 
@@ -567,7 +570,7 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
     while pos < fh.size:
         head = fh.read(pos, 9)
         if len(head) < 9:
-            settle()
+            settle(interrupted=True)
             scan.damage.append(Damage(
                 "truncated", pos,
                 f"file ends at byte {fh.size}, inside the header of a record starting at byte {pos}",
@@ -576,7 +579,7 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
         op, length = _REC.unpack_from(head, 0)
         end = pos + 9 + length
         if op == 0 or Opcode.DATA_END < op < 0x80 or end > fh.size:
-            settle()
+            settle(interrupted=True)
             flush_loose()
             nxt = _resync(fh, pos + 1)
             if nxt is None:
@@ -646,7 +649,7 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
         elif op in (Opcode.DATA_END, Opcode.FOOTER):
             break
         pos = end
-    settle()
+    settle(interrupted=pos >= fh.size)  # the file ran out (no DataEnd/Footer) right after a chunk
     flush_loose()
     for ref in scan.chunks:
         if ref.loose:
