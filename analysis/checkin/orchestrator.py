@@ -244,7 +244,7 @@ def run_checkin(
         hit = _cache_get(cache, key)
         if hit is not None:
             hit["run"]["log"] = str(p)  # same bytes, possibly moved
-            results.append(hit)
+            results.append(_compact(hit))
         else:
             todo.append(p)
     hits = len(results)
@@ -252,7 +252,7 @@ def run_checkin(
         print(f"checkin: {hits} of {len(paths)} runs unchanged since a cached check-in; reusing their results", file=sys.stderr)
     for res in _fan_out(todo, template.path, cache_arg, jobs=jobs or os.cpu_count() or 1, scheduler=scheduler, progress=progress, decoder=decoder):
         _cache_put(cache, keys[res["run"]["log"]], res)
-        results.append(res)
+        results.append(_compact(res))
     order = {str(p): i for i, p in enumerate(paths)}
     results.sort(key=lambda r: order[r["run"]["log"]])
     _dedupe_run_ids(results)
@@ -302,6 +302,18 @@ def run_checkin(
             shutil.rmtree(staging, ignore_errors=True)
             raise
     return CheckinResult(final, records, runs, manifest, hits)
+
+
+def _compact(result: dict[str, Any]) -> dict[str, Any]:
+    """Hold a run's figure traces as float64 arrays instead of lists of Python floats.
+
+    The parent keeps every run's traces until the overlays are drawn; as lists (JSON from the
+    cache, pickles from the workers) they cost ~32 bytes a point, ~1.5 MiB a demo run (6
+    figures x 2 x up to 4000 points), as arrays 8. Called after the result is cached (JSON).
+    """
+    for name, trace in result.get("series", {}).items():
+        result["series"][name] = {k: np.asarray(v, dtype=float) for k, v in trace.items()}
+    return result
 
 
 def _dedupe_run_ids(results: list[dict[str, Any]]) -> None:
