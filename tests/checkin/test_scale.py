@@ -1,0 +1,86 @@
+"""A small Monte-Carlo campaign (3 variants x 4 seeds) checked in on a dask LocalCluster.
+
+The cluster's check-in must give exactly the records of the in-process one, every run must
+carry its own seed (from the log's metadata, matching the file name), the seeds must really be
+different flights (a metric differs between seeds of one variant), and one metric per run is
+recomputed here from an independent decode (mcap-ros2-support + numpy).
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap_ros2.reader import read_ros2_messages
+
+from analysis.checkin.orchestrator import DEMO_TEMPLATE, run_checkin
+from analysis.demo.campaign import DEFAULT_CAMPAIGN, simulate_campaign
+
+VARIANTS = ["incumbent", "low_onset", "incumbent_off"]
+SEEDS = 4
+
+
+@pytest.fixture(scope="module")
+def mc_logs(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("mc_campaign")
+    simulate_campaign(DEFAULT_CAMPAIGN, out, duration=20.0, rate=10.0, seeds=SEEDS, variants=VARIANTS, jobs=2,
+                      progress=False)
+    return out
+
+
+def _s_min_j_min(path: Path) -> float:
+    """min of /breve/witness s_min_j over the operational phase (phase held from its last message)."""
+    t, s = [], []
+    for m in read_ros2_messages(str(path), topics=["/breve/witness"]):
+        t.append(m.log_time_ns)
+        s.append(m.ros_msg.s_min_j)
+    pt, ph = [], []
+    for m in read_ros2_messages(str(path), topics=["/breve/mission/phase"]):
+        pt.append(m.log_time_ns)
+        ph.append(m.ros_msg.phase)
+    order = np.argsort(pt, kind="stable")
+    pt, ph = np.asarray(pt)[order], np.asarray(ph)[order]
+    idx = np.searchsorted(pt, np.asarray(t), side="right") - 1
+    phase = np.where(idx >= 0, ph[np.clip(idx, 0, None)], -1)
+    return float(np.asarray(s)[phase == 1].min())
+
+
+def _by_run(records: list[dict]) -> dict[tuple[str, str], float | None]:
+    return {(r["run"], r["metric"]): r["value"] for r in records}
+
+
+@pytest.mark.heavy
+def test_monte_carlo_campaign_on_a_local_cluster(mc_logs: Path, tmp_path: Path) -> None:
+    from dask.distributed import LocalCluster
+
+    local = run_checkin(DEMO_TEMPLATE, logs=mc_logs, out=tmp_path / "local", cache_dir=False, jobs=1, progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        dist = run_checkin(DEMO_TEMPLATE, logs=mc_logs, out=tmp_path / "dask", cache_dir=False,
+                           scheduler=cluster.scheduler_address, progress=False)
+
+    assert len(dist.runs) == len(VARIANTS) * SEEDS
+    assert all(r["status"] == "ok" for r in dist.runs), [r["reasons"] for r in dist.runs]
+    assert _by_run(dist.records) == _by_run(local.records)  # same numbers, bit for bit
+    assert [r["run"] for r in dist.runs] == [r["run"] for r in local.runs]  # same (file) order
+
+    # every run carries its own seed, taken from the log and matching the file it came from
+    pairs = {(r["variant"], r["seed"]) for r in dist.runs}
+    assert pairs == {(v, s) for v in VARIANTS for s in range(SEEDS)}
+    assert len({r["run"] for r in dist.runs}) == len(dist.runs)
+    for r in dist.runs:
+        m = re.fullmatch(r"(.+)_s(\d+)", Path(r["log"]).stem)
+        assert m and (m.group(1), int(m.group(2))) == (r["variant"], r["seed"])
+    for rec in dist.records:  # records carry the seed of their run
+        run = next(r for r in dist.runs if r["run"] == rec["run"])
+        assert rec["seed"] == run["seed"]
+
+    # the seeds are different flights: one variant's pe_p99 is not the same number four times
+    for v in VARIANTS:
+        pe = [rec["value"] for rec in dist.records if rec["variant"] == v and rec["metric"] == "pe_p99"]
+        assert len(pe) == SEEDS and len(set(pe)) == SEEDS, (v, pe)
+
+    # and each run's number is the one an independent decode gives
+    values = _by_run(dist.records)
+    for r in dist.runs:
+        assert values[(r["run"], "s_min_J_min")] == pytest.approx(_s_min_j_min(Path(r["log"])), rel=1e-12)
