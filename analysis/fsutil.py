@@ -4,6 +4,8 @@
   folder, fsync, then ``os.replace``: readers see the old complete file or the new one.
 - :func:`replace_dir`: swap a whole folder in (Linux ``renameat2(RENAME_EXCHANGE)``), so the
   destination is never missing, not even for an instant.
+- :func:`atomic_write_many`: several files, all staged and synced before any is renamed in,
+  so a full disk changes none of them; :func:`append_locked_many` for twin ledgers.
 - :func:`file_lock`: an advisory ``flock`` on a side file, for outputs shared by processes.
 - :func:`append_locked`: append-only ledgers (CLAIMS.md, claims.jsonl) under the lock; the
   whole ledger is rewritten atomically with the old bytes kept as a prefix, so a crash
@@ -19,7 +21,7 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 from analysis.errors import CheckinError
@@ -41,6 +43,51 @@ class OutputError(CheckinError):
     """An output could not be written (unwritable folder, full disk, lock held)."""
 
 
+def _why(err: OSError) -> str:
+    """A short reason a user can act on."""
+    if err.errno == errno.ENOSPC:
+        return "disk full"
+    if err.errno in (errno.ENOTDIR, errno.EEXIST):
+        return f"a file is in the way where a folder is needed ({err.strerror})"
+    if err.errno == errno.EISDIR:
+        return "a folder is in the way where a file is needed"
+    return err.strerror or str(err)
+
+
+def _stage_file(path: Path, data: bytes) -> str:
+    """Write ``data`` to a synced temp file beside ``path``; returns the temp path.
+
+    Raises:
+        OutputError: the folder cannot be created or written, or the disk is full (no
+            temp file is left behind).
+    """
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as err:
+        raise OutputError(f"{path}: cannot write here: {_why(err)}") from err
+    try:
+        os.fchmod(fd, FILE_MODE)  # mkstemp makes 0600; outputs are ordinary files
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError as err:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise OutputError(f"{path}: write failed ({_why(err)}); the previous version is kept") from err
+    return tmp
+
+
+def _move_in(tmp: str, path: Path) -> None:
+    try:
+        os.replace(tmp, path)
+    except OSError as err:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise OutputError(f"{path}: write failed ({_why(err)}); the previous version is kept") from err
+
+
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically (temp file + fsync + rename).
 
@@ -49,24 +96,42 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             previous file at ``path``, if any, is left untouched.
     """
     path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as err:
-        raise OutputError(f"{path}: cannot write here: {err.strerror or err}") from err
-    try:
-        os.fchmod(fd, FILE_MODE)  # mkstemp makes 0600; outputs are ordinary files
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except OSError as err:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        what = "disk full" if err.errno == errno.ENOSPC else (err.strerror or str(err))
-        raise OutputError(f"{path}: write failed ({what}); the previous version is kept") from err
+    _move_in(_stage_file(path, data), path)
     return path
+
+
+def atomic_write_many(files: Mapping[str | os.PathLike, bytes]) -> list[Path]:
+    """Write several files so that a full disk changes none of them.
+
+    Every file is first written and synced to a temp file beside its target; only when all
+    of them are on disk are they renamed into place. A write error (disk full, a folder
+    that is a file, a size limit) therefore leaves every target as it was. A crash during
+    the renames leaves each target whole, old or new.
+
+    Raises:
+        OutputError: a file could not be staged (nothing replaced, no temp file left) or
+            renamed (the message says which targets were already replaced).
+    """
+    staged: list[tuple[str, Path]] = []
+    try:
+        for path, data in files.items():
+            staged.append((_stage_file(Path(path), data), Path(path)))
+    except OutputError:
+        for tmp, _ in staged:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        raise
+    done: list[Path] = []
+    for i, (tmp, path) in enumerate(staged):
+        try:
+            _move_in(tmp, path)
+        except OutputError as err:
+            for rest, _ in staged[i + 1:]:
+                with contextlib.suppress(OSError):
+                    os.unlink(rest)
+            raise OutputError(f"{err} ({len(done)} of {len(staged)} files of this update were already replaced)") from err
+        done.append(path)
+    return done
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
@@ -145,7 +210,7 @@ def file_lock(path: str | os.PathLike, timeout_s: float = 600.0) -> Iterator[Pat
         path.parent.mkdir(parents=True, exist_ok=True)
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
     except OSError as err:
-        raise OutputError(f"{path}: cannot create lock file: {err.strerror or err}") from err
+        raise OutputError(f"{path}: cannot create lock file: {_why(err)}") from err
     deadline = time.monotonic() + timeout_s
     try:
         while True:
@@ -165,16 +230,49 @@ def file_lock(path: str | os.PathLike, timeout_s: float = 600.0) -> Iterator[Pat
         os.close(fd)
 
 
+def _ledger_bytes(path: Path, text: str) -> bytes:
+    """The ledger's current bytes (newline-terminated) followed by ``text``."""
+    try:
+        old = path.read_bytes() if path.exists() else b""
+    except OSError as err:
+        raise OutputError(f"{path}: cannot read the ledger: {_why(err)}") from err
+    if old and not old.endswith(b"\n"):
+        old += b"\n"
+    return old + text.encode("utf-8")
+
+
 def append_locked(path: str | os.PathLike, text: str) -> Path:
     """Append ``text`` to the ledger at ``path``; earlier bytes are never rewritten.
 
     The ledger is locked (``<path>.lock``), its current bytes read, and the old bytes plus
     ``text`` written atomically, so a crash leaves either the old or the new ledger.
+
+    Raises:
+        OutputError: the ledger cannot be read, locked or written (it is left as it was).
     """
     path = Path(path)
     with file_lock(path.with_name(path.name + ".lock")):
-        old = path.read_bytes() if path.exists() else b""
-        if old and not old.endswith(b"\n"):
-            old += b"\n"
-        atomic_write_bytes(path, old + text.encode("utf-8"))
+        atomic_write_bytes(path, _ledger_bytes(path, text))
     return path
+
+
+def append_locked_many(appends: Mapping[str | os.PathLike, str],
+                       also: Mapping[str | os.PathLike, bytes] | None = None) -> list[Path]:
+    """Append to several ledgers (and write ``also``) as one update: see :func:`atomic_write_many`.
+
+    Each ledger is locked (``<path>.lock``, taken in sorted order so two updates cannot
+    deadlock) and keeps its old bytes as a prefix. A full disk leaves every ledger and every
+    file of ``also`` as it was, so twin ledgers (CLAIMS.md and claims.jsonl) never disagree
+    because one of them could not be written.
+
+    Raises:
+        OutputError: as :func:`atomic_write_many`, or a ledger cannot be read or locked.
+    """
+    ledgers = sorted(Path(p) for p in appends)
+    texts = {Path(p): t for p, t in appends.items()}
+    with contextlib.ExitStack() as stack:
+        for path in ledgers:
+            stack.enter_context(file_lock(path.with_name(path.name + ".lock")))
+        files: dict[Path, bytes] = {path: _ledger_bytes(path, texts[path]) for path in ledgers}
+        files.update({Path(p): data for p, data in (also or {}).items()})
+        return atomic_write_many(files)
