@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from analysis.errors import CheckinError
-from analysis.fsutil import atomic_write_bytes, file_lock
+from analysis.fsutil import atomic_write_many, file_lock
 from analysis.provenance import REPO_ROOT, sha256_bytes
 from analysis.report.checkin_data import Checkin, load_checkin
 from analysis.report.claims import display_path
@@ -152,7 +152,6 @@ def place(checkin_dir: Path, *, wiki_dir: Path | None = None) -> PlaceResult:
     root = wiki.resolve()
     assets_dir = wiki / "assets"
     _inside(root, assets_dir, "assets folder")
-    assets_dir.mkdir(exist_ok=True)
     ref = checkin_ref(checkin)
     prov = provenance(checkin, ref)
     prov_block = {**prov, "checkin_quoted": urllib.parse.quote(ref, safe="/._-+")}
@@ -183,11 +182,10 @@ def place(checkin_dir: Path, *, wiki_dir: Path | None = None) -> PlaceResult:
             result.assets.append(asset)
         for target in writes:  # every target checked before the first byte is written
             _inside(root, target, "target")
-        for target, data in writes.items():
-            if target.is_file() and not target.is_symlink() and target.read_bytes() == data:
-                continue
-            atomic_write_bytes(target, data)
-            result.changed.append(target)
+        changed = {t: d for t, d in writes.items()
+                   if not (t.is_file() and not t.is_symlink() and t.read_bytes() == d)}
+        # all staged before any is renamed in: a full disk leaves the whole wiki as it was
+        result.changed.extend(atomic_write_many(changed))
     return result
 
 
