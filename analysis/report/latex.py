@@ -206,25 +206,40 @@ def first_error(log_text: str) -> str:
     return "no '!' line in the log"
 
 
-def compile_pdf(tex_path: Path, assets: list[Path], *, timeout_s: float = COMPILE_TIMEOUT_S) -> Path:
+def compile_pdf(tex_path: Path, assets: list[Path], *, timeout_s: float = COMPILE_TIMEOUT_S,
+                tex: str | None = None) -> Path:
     """Compile ``tex_path`` with latexmk in a temp folder beside it; move the PDF in.
+
+    Args:
+        tex: the source to compile instead of ``tex_path``'s bytes; it is written to
+            ``tex_path`` only once the PDF compiled, so a failed compile (or a full disk)
+            leaves the previous report.tex and report.pdf as a matching pair.
 
     Returns:
         The path of the new ``report.pdf`` beside ``tex_path``.
 
     Raises:
         ReportError: latexmk is missing, times out, or fails (quoting the log's first ``!``
-            line); the previous PDF, if any, is left untouched.
+            line), or the folder cannot be written; the previous PDF, if any, is left untouched.
     """
     exe = shutil.which("latexmk")
     if exe is None:
         raise ReportError(f"{tex_path}: no TeX engine (latexmk) on PATH")
     out_pdf = tex_path.with_suffix(".pdf")
-    work = Path(tempfile.mkdtemp(prefix=".compile-", dir=tex_path.parent))
     try:
-        shutil.copyfile(tex_path, work / "report.tex")
-        for asset in assets:
-            shutil.copyfile(asset, work / asset.name)
+        work = Path(tempfile.mkdtemp(prefix=".compile-", dir=tex_path.parent))
+    except OSError as err:
+        raise ReportError(f"{tex_path.parent}: cannot compile here: {err.strerror or err}; report.pdf not updated") from err
+    try:
+        try:
+            if tex is None:
+                shutil.copyfile(tex_path, work / "report.tex")
+            else:
+                (work / "report.tex").write_text(tex, encoding="utf-8")
+            for asset in assets:
+                shutil.copyfile(asset, work / asset.name)
+        except OSError as err:
+            raise ReportError(f"{tex_path}: cannot prepare the compile: {err.strerror or err}; report.pdf not updated") from err
         env = {**os.environ, "openin_any": "p", "openout_any": "p", "shell_escape": "f",
                "TEXMFOUTPUT": str(work)}
         # own session, so a timeout ends latexmk and the pdflatex it started, not only latexmk
@@ -244,8 +259,15 @@ def compile_pdf(tex_path: Path, assets: list[Path], *, timeout_s: float = COMPIL
             kept = tex_path.with_suffix(".log")
             with contextlib.suppress(OSError):
                 atomic_write_text(kept, log_text)
+                if tex is not None:  # the source the log's line numbers refer to
+                    atomic_write_text(tex_path.with_name("report.failed.tex"), tex)
             raise ReportError(f"{tex_path}: PDF compile failed: {first_error(log_text)} (log: {kept}); report.pdf not updated")
-        os.replace(pdf, out_pdf)
+        if tex is not None:
+            atomic_write_text(tex_path, tex)
+        try:
+            os.replace(pdf, out_pdf)
+        except OSError as err:
+            raise ReportError(f"{out_pdf}: cannot move the compiled PDF in: {err.strerror or err}") from err
         return out_pdf
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -314,12 +336,13 @@ def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
         context = build_context(checkin, verdicts, recorded, figure_files)
         context["claims_error"] = claims_error
         tex = render(tex_environment(), "report.tex.j2", **context)
-        tex_path = atomic_write_text(out_dir / "report.tex", tex)
+        tex_path = out_dir / "report.tex"
         if not pdf:
-            return ReportResult(tex_path, None, "--no-pdf: PDF not requested")
+            return ReportResult(atomic_write_text(tex_path, tex), None, "--no-pdf: PDF not requested")
         if shutil.which("latexmk") is None:
-            return ReportResult(tex_path, None, "no TeX engine (latexmk) installed: wrote report.tex only")
-        return ReportResult(tex_path, compile_pdf(tex_path, assets), None)
+            return ReportResult(atomic_write_text(tex_path, tex), None, "no TeX engine (latexmk) installed: wrote report.tex only")
+        # report.tex is replaced only after its PDF compiled: the two stay a pair
+        return ReportResult(tex_path, compile_pdf(tex_path, assets, tex=tex), None)
 
 
 def main(args: argparse.Namespace) -> int:
