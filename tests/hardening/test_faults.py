@@ -23,7 +23,6 @@ import os
 import random
 import resource
 import signal
-import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,7 +30,7 @@ from pathlib import Path
 import pytest
 
 import faultkit
-from conftest import DAY, World, restore
+from hardening_world import DAY, World, restore
 from analysis import cli
 from analysis.report.checkin_data import load_checkin
 
@@ -210,3 +209,131 @@ def test_checkin_swap_never_leaves_the_folder_missing(world: World, world_proto,
         return sorted({k for r in last for k in (r, r + 1)})
     ks = boundary_campaign(world, world_proto[1], STAGES["checkin"], tmp_path, around_swap)
     assert len(ks) >= 3
+
+
+# --- a full disk, a folder that is a file, a size limit -------------------------------------
+
+def cli_error(argv: list[str], capsys: pytest.CaptureFixture) -> str:
+    """Run ``analysis.cli.main`` in this process; it must fail with exit 2 and one line."""
+    capsys.readouterr()
+    rc = cli.main(argv)
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert rc == 2, f"expected exit 2, got {rc}: {err}"
+    errors = [x for x in lines if f"checkin {argv[0]}: error: " in x]
+    assert len(errors) == 1 and lines[-1] == errors[0], f"not one error line, last: {err}"
+    assert "Traceback" not in err
+    return errors[0]
+
+
+_REAL_FSYNC = os.fsync
+
+
+class _FailingFsync:
+    """os.fsync that fails with ``errno`` from its ``at``-th call on (earlier calls succeed)."""
+
+    def __init__(self, at: int, err: int = errno.ENOSPC) -> None:
+        self.at, self.err, self.calls, self.real = at, err, 0, _REAL_FSYNC
+
+    def __call__(self, fd: int) -> None:
+        self.calls += 1
+        if self.calls >= self.at:
+            raise OSError(self.err, os.strerror(self.err))
+        self.real(fd)
+
+
+STAGE_ARGV = {
+    "checkin": lambda w: w.checkin_args(),
+    "report": lambda w: ["report", str(w.checkin)],
+    "adjudicate": lambda w: ["adjudicate", str(w.new_checkin)],
+    "place": lambda w: ["place", str(w.new_checkin), "--wiki", str(w.wiki)],
+}
+
+
+@pytest.mark.parametrize("at", [1, 2, 1000])
+@pytest.mark.parametrize("stage", list(STAGE_ARGV))
+def test_full_disk_keeps_previous_outputs(world: World, world_proto, stage: str, at: int, monkeypatch, capsys) -> None:
+    """ENOSPC from the at-th fsync on: one clear line, and every earlier output byte-identical."""
+    before = faultkit.snapshot(world.root)
+    fsync = _FailingFsync(at)
+    monkeypatch.setattr(os, "fsync", fsync)
+    argv = STAGE_ARGV[stage](world)
+    if at > 1:  # a stage with fewer writes than ``at`` completes: then ENOSPC strikes at its last
+        with monkeypatch.context() as m:
+            counter = _FailingFsync(10**9)
+            m.setattr(os, "fsync", counter)
+            assert cli.main(argv) == 0
+        restore(world, world_proto[1])
+        fsync.at = min(at, counter.calls)
+    line = cli_error(argv, capsys)
+    assert "disk full" in line and fsync.calls >= fsync.at
+    after = faultkit.snapshot(world.root)
+    changed = sorted(k for k in before.keys() | after.keys() if before.get(k) != after.get(k))
+    assert changed == [], f"{stage}: ENOSPC at fsync {at} changed {changed}"
+    leftovers = [p for p in faultkit.hidden_leftovers(world.root) if not p.endswith(".lock")]
+    assert leftovers == [], f"temp files left after a clean failure: {leftovers}"
+
+
+def _make_file(p: Path) -> Path:
+    if p.is_dir():
+        import shutil
+
+        shutil.rmtree(p)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text("not a folder\n")
+    return p
+
+
+#: stage -> (make a path the stage needs as a folder into a file / a file into a folder, argv)
+NOT_A_FOLDER = {
+    "checkin-out-parent": (lambda w: _make_file(w.root / "plain"), lambda w: w.checkin_args(out=w.root / "plain" / "ck")),
+    "checkin-out-is-file": (lambda w: _make_file(w.root / "plain"), lambda w: w.checkin_args(out=w.root / "plain")),
+    "checkin-day-is-file": (lambda w: _make_file(w.out_root / "logs_Dec15_26"),
+                            lambda w: ["run", str(w.template), "--logs", str(w.logs_full), "--cache", str(w.cache),
+                                       "--jobs", "1", "--date", "2026-12-15"]),
+    "report-dir-is-file": (lambda w: _make_file(w.checkin.parent / "reports"), lambda w: ["report", str(w.checkin)]),
+    "ledger-is-folder": (lambda w: (w.day / "claims.jsonl").mkdir(exist_ok=True) if not (w.day / "claims.jsonl").exists()
+                         else ((w.day / "claims.jsonl").unlink(), (w.day / "claims.jsonl").mkdir()),
+                         lambda w: ["adjudicate", str(w.new_checkin)]),
+    "wiki-assets-is-file": (lambda w: _make_file(w.wiki / "assets"),
+                            lambda w: ["place", str(w.new_checkin), "--wiki", str(w.wiki)]),
+}
+
+
+@pytest.mark.parametrize("case", list(NOT_A_FOLDER))
+def test_output_path_of_the_wrong_kind(world: World, case: str, capsys) -> None:
+    """ENOTDIR / EISDIR / EEXIST where a stage writes: one clear line, nothing else changed."""
+    make, argv = NOT_A_FOLDER[case]
+    make(world)
+    before = faultkit.snapshot(world.root)
+    listed = faultkit.listing(world.root)
+    cli_error(argv(world), capsys)
+    assert faultkit.snapshot(world.root) == before
+    new_paths = sorted(p for p in faultkit.listing(world.root) - listed if not p.endswith(".lock"))
+    assert new_paths == [], f"{case}: left {new_paths}"
+
+
+def _fsize_limit(limit: int):
+    def preexec() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past the limit fails with EFBIG
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+    return preexec
+
+
+@pytest.mark.parametrize("limit", [60_000, 150_000])
+@pytest.mark.parametrize("stage", list(STAGE_ARGV))
+def test_file_size_limit_keeps_previous_outputs(world: World, stage: str, limit: int) -> None:
+    """Under RLIMIT_FSIZE (as prlimit --fsize) writes past the limit fail with EFBIG in every
+    process of the stage (latexmk and pdflatex too): one line, previous outputs intact."""
+    before = faultkit.snapshot(world.root)
+    out = faultkit.run(STAGE_ARGV[stage](world), cwd=world.root, preexec_fn=_fsize_limit(limit))
+    after = faultkit.snapshot(world.root)
+    if out.rc == 0:  # every file of this stage fitted under the limit: then it must be complete
+        assert faultkit.incomplete_files(after) == []
+        return
+    lines = out.stderr.strip().splitlines()
+    assert out.rc == 2 and lines and lines[-1].startswith(f"checkin {STAGE_ARGV[stage](world)[0]}: error: "), out.stderr
+    assert "Traceback" not in out.stderr
+    changed = sorted(k for k in before.keys() | after.keys() if before.get(k) != after.get(k))
+    allowed = {k for k in changed if k.endswith(("report.log", "report.failed.tex"))}  # kept on purpose
+    assert set(changed) - allowed == set(), f"{stage} under fsize {limit}: changed {changed}"
