@@ -21,7 +21,7 @@ import shutil
 import sys
 import tempfile
 from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import CancelledError, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -162,18 +162,53 @@ def _fan_out(paths: list[Path], template_path: Path, cache_arg: Any, *, jobs: in
 
 
 def _fan_out_dask(paths, template_path, cache_arg, scheduler, bar, decoder) -> Iterator[dict[str, Any]]:
-    from analysis.checkin.runwork import process_run
+    """The runs on a dask.distributed cluster.
+
+    Workers get absolute paths (their working folder is not ours); results come back under the
+    path this process knows. A run whose task was on workers that died ``allowed-failures`` + 1
+    times (dask's ``KilledWorker``) is submitted once more: it may only have been queued
+    on a worker another run killed. If it dies again (the log crashes or exhausts a worker) it
+    is returned as a failed run and the check-in goes on; a lost scheduler is a one-line
+    :class:`OrchestratorError`.
+    """
+    from analysis.checkin.runwork import cached_template, failed_result, process_run
 
     try:
         from dask.distributed import Client, as_completed as dask_completed
+        from distributed.scheduler import KilledWorker
         client = Client(scheduler, timeout="20s")
     except (OSError, TimeoutError) as err:
         raise OrchestratorError(f"--scheduler {scheduler}: cannot reach the dask scheduler ({err})") from err
+    here = {os.path.abspath(p): str(p) for p in paths}
     try:
-        futures = client.map(process_run, [str(p) for p in paths], template_path=str(template_path),
-                             cache_dir=cache_arg, decoder=decoder, pure=False)
-        for fut in dask_completed(futures):
-            yield fut.result()
+        futures = client.map(process_run, list(here), template_path=os.path.abspath(template_path),
+                             cache_dir=os.path.abspath(cache_arg) if cache_arg else cache_arg, decoder=decoder,
+                             pure=False)
+        where = {fut.key: path for fut, path in zip(futures, here)}
+        retried: set[str] = set()
+        pending = dask_completed(futures)
+        for fut in pending:
+            try:
+                res = fut.result()
+            except KilledWorker as err:
+                path = where[fut.key]
+                if path not in retried:  # maybe only queued on a worker another run killed: once more
+                    retried.add(path)
+                    again = client.submit(process_run, path, template_path=os.path.abspath(template_path),
+                                          cache_dir=os.path.abspath(cache_arg) if cache_arg else cache_arg,
+                                          decoder=decoder, pure=False)
+                    where[again.key] = path
+                    pending.add(again)
+                    continue
+                why = " ".join(str(err).split())
+                res = failed_result(where[fut.key], cached_template(template_path),
+                                    f"its dask task killed every worker that ran it (KilledWorker: {why}); "
+                                    "the log may crash or exhaust a worker")
+            except (OSError, TimeoutError, CancelledError) as err:  # FutureCancelledError: connection lost
+                raise OrchestratorError(f"--scheduler {scheduler}: lost the dask cluster during the check-in "
+                                        f"({type(err).__name__}: {err})") from err
+            res["run"]["log"] = here[res["run"]["log"]]
+            yield res
             bar.update(1)
     finally:
         client.close()

@@ -222,6 +222,24 @@ def _note_damage(run: dict[str, Any], log: Any) -> None:
                               + f", e.g. {run['damage'][0].get('detail', '')}")
 
 
+def failed_result(log_path: str, template: Any, reason: str) -> dict[str, Any]:
+    """The result of a run whose work never came back (its worker died): status ``failed``,
+    identity from the file name, one null record per metric, the same shape as
+    :func:`process_run`'s, so the check-in completes around it.
+
+    Args:
+        log_path: the run's log.
+        template: the loaded template (its metrics name the records).
+        reason: why, one line (goes to ``run["reasons"]`` and every record's status).
+    """
+    path = Path(log_path)
+    run: dict[str, Any] = {"run": path.stem, "variant": path.stem, "seed": None, "regime": {},
+                           "targeting": "unknown", "params": {}, "log": str(path), "sha256": None,
+                           "status": "failed", "reasons": [reason], "damage": [], "witness_check": None, "samples": 0}
+    records = [_record(run, m, None, m.unit, 0, 0, f"run failed: {reason}") for m in template.metrics.values()]
+    return {"run": run, "records": records, "series": {}, "spans": {}}
+
+
 def _damage_dict(d: Any) -> dict[str, Any]:
     if isinstance(d, dict):
         return d

@@ -51,13 +51,16 @@ def _by_run(records: list[dict]) -> dict[tuple[str, str], float | None]:
 
 
 @pytest.mark.heavy
-def test_monte_carlo_campaign_on_a_local_cluster(mc_logs: Path, tmp_path: Path) -> None:
+def test_monte_carlo_campaign_on_a_local_cluster(mc_logs: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from dask.distributed import LocalCluster
 
     local = run_checkin(DEMO_TEMPLATE, logs=mc_logs, out=tmp_path / "local", cache_dir=False, jobs=1, progress=False)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        dist = run_checkin(DEMO_TEMPLATE, logs=mc_logs, out=tmp_path / "dask", cache_dir=False,
+        # the workers started in another folder: relative paths given here must still reach them
+        monkeypatch.chdir(mc_logs.parent)
+        dist = run_checkin(DEMO_TEMPLATE, logs=Path(mc_logs.name), out=tmp_path / "dask", cache_dir=tmp_path / "cache",
                            scheduler=cluster.scheduler_address, progress=False)
+    assert all(not Path(r["log"]).is_absolute() for r in dist.runs)  # reported as given
 
     assert len(dist.runs) == len(VARIANTS) * SEEDS
     assert all(r["status"] == "ok" for r in dist.runs), [r["reasons"] for r in dist.runs]
@@ -84,3 +87,57 @@ def test_monte_carlo_campaign_on_a_local_cluster(mc_logs: Path, tmp_path: Path) 
     values = _by_run(dist.records)
     for r in dist.runs:
         assert values[(r["run"], "s_min_J_min")] == pytest.approx(_s_min_j_min(Path(r["log"])), rel=1e-12)
+
+
+LETHAL = "low_onset_s2"
+
+
+class _LethalLog:
+    """Worker plugin: the worker process dies (os._exit) when asked to check in LETHAL."""
+
+    name = "lethal-log"
+
+    def setup(self, worker) -> None:
+        import os
+
+        from analysis.checkin import runwork
+
+        real = runwork.process_run
+
+        def process_run(log_path, *a, **kw):
+            if Path(log_path).stem == LETHAL:
+                os._exit(17)
+            return real(log_path, *a, **kw)
+
+        runwork.process_run = process_run
+
+
+@pytest.mark.heavy
+def test_a_log_that_kills_its_workers_fails_alone(mc_logs: Path, tmp_path: Path) -> None:
+    import sys
+
+    import cloudpickle
+    import dask
+    from dask.distributed import Client, LocalCluster
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import this test module
+    plugin = type("LethalLog", (_LethalLog, WorkerPlugin), {})()
+    local = run_checkin(DEMO_TEMPLATE, logs=mc_logs, out=tmp_path / "local", cache_dir=False, jobs=1, progress=False)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}), \
+            LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with Client(cluster) as client:  # closed before the check-in opens its own client
+            client.register_plugin(plugin)  # kept by the scheduler: set up again on every restarted worker
+        dist = run_checkin(DEMO_TEMPLATE, logs=mc_logs, out=tmp_path / "dask", cache_dir=False,
+                           scheduler=cluster.scheduler_address, progress=False)
+
+    status = {Path(r["log"]).stem: r["status"] for r in dist.runs}
+    assert status.pop(LETHAL) == "failed" and set(status.values()) == {"ok"}
+    (dead,) = [r for r in dist.runs if r["status"] == "failed"]
+    assert "KilledWorker" in dead["reasons"][0] and "\n" not in dead["reasons"][0]
+    lethal_records = [rec for rec in dist.records if rec["run"] == dead["run"]]
+    assert lethal_records and all(rec["value"] is None for rec in lethal_records)
+    want = {k: v for k, v in _by_run(local.records).items() if not k[0].startswith("demo-low_onset-s2")}
+    got = {k: v for k, v in _by_run(dist.records).items() if k[0] != dead["run"]}
+    assert got == want  # every other run is checked in, unchanged
+    assert (dist.checkin_dir / "runs.json").is_file()
