@@ -9,17 +9,22 @@ from pathlib import Path
 
 import pytest
 
-import faultkit
 from analysis.demo.campaign import DEFAULT_CAMPAIGN, simulate_campaign
 from analysis.provenance import REPO_ROOT
-from hardening_world import DATE, OLD_VARIANTS, World, _must, demo_template, restore, wiki_from_head
+from hardening_world import DATE, NEW_VARIANTS, OLD_VARIANTS, World, demo_template, restore, wiki_from_head
 
 
 @pytest.fixture(scope="session")
 def world_proto(tmp_path_factory: pytest.TempPathFactory) -> tuple[World, Path]:
+    """Build the world in this process (the stages' own functions), then keep a copy of it."""
+    from analysis.checkin.orchestrator import run_checkin
+    from analysis.report.claims import adjudicate
+    from analysis.report.latex import write_report
+    from analysis.report.placer import place
+
     base = tmp_path_factory.mktemp("hardening")
     logs_full = base / "logs_full"
-    simulate_campaign(DEFAULT_CAMPAIGN, logs_full, rate=25.0, jobs=2, progress=False)
+    simulate_campaign(DEFAULT_CAMPAIGN, logs_full, rate=25.0, variants=list(NEW_VARIANTS), jobs=2, progress=False)
     logs_old = base / "logs_old"
     logs_old.mkdir()
     for v in OLD_VARIANTS:
@@ -31,18 +36,17 @@ def world_proto(tmp_path_factory: pytest.TempPathFactory) -> tuple[World, Path]:
     template.write_text(demo_template(src, logs_full, root / "logs"))
     w = World(root=root, template=template, logs_full=logs_full, logs_old=logs_old, cache=base / "cache")
     wiki_from_head(w.wiki)
-    # warm the cache with all nine runs (a throwaway check-in), then the old night
-    scratch = base / "scratch_checkin"
-    _must(faultkit.run(w.checkin_args(out=scratch)[:-4] + ["--jobs", "2", "--date", DATE], cwd=root), "full check-in")
-    w.new_metrics = json.loads((scratch / "metrics.json").read_text())
-    shutil.rmtree(scratch)
-    _must(w.cli(*w.checkin_args(logs=logs_old)), "old check-in")
-    w.old_metrics = json.loads((w.checkin / "metrics.json").read_text())
-    _must(w.cli("report", str(w.checkin)), "old report")
-    _must(w.cli("adjudicate", str(w.checkin)), "old adjudication")
-    _must(w.cli("place", str(w.checkin), "--wiki", str(w.wiki)), "old placement")
-    _must(w.cli(*w.checkin_args(out=w.new_checkin)), "new check-in")
-    _must(w.cli("adjudicate", str(w.new_checkin)), "new adjudication")
+
+    def checkin(logs: Path, out: Path) -> Path:
+        return run_checkin(template, logs=logs, out=out, cache_dir=w.cache, jobs=2, date=DATE, progress=False).checkin_dir
+
+    w.new_metrics = json.loads((checkin(logs_full, w.new_checkin) / "metrics.json").read_text())  # also warms the cache
+    adjudicate(w.new_checkin)
+    w.old_metrics = json.loads((checkin(logs_old, w.checkin) / "metrics.json").read_text())
+    write_report(w.checkin)
+    adjudicate(w.checkin)
+    place(w.checkin, wiki_dir=w.wiki)
+    assert w.old_metrics != w.new_metrics
     proto = base / "proto"
     shutil.copytree(root, proto, symlinks=True)
     return w, proto

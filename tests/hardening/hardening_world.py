@@ -4,10 +4,11 @@ Built once per session at a fixed path (``<session tmp>/world``) and restored fr
 before each test that asks for ``world``, so the absolute paths a check-in records (its
 manifest's ``day_dir``, the wiki blocks' ``checkin=``) stay true after every restore.
 
-The "old" state of the world is a complete nightly on seven of the nine demo variants:
-check-in (``--out`` the fixed folder :data:`CHECKIN_REL`), report with PDF, adjudication into
-the day's CLAIMS.md, placement into the wiki copy. The "new" state of each stage comes from
-the full nine-variant log folder, so old and new metrics differ.
+The "old" state of the world is a complete nightly on four demo variants: check-in (``--out``
+the fixed folder :data:`CHECKIN_REL`), report with PDF, adjudication into the day's CLAIMS.md,
+placement into the wiki copy. Beside it, the new night (five variants, :data:`NEW_CHECKIN_REL`)
+is checked in and adjudicated but not placed. The "new" state of each stage comes from the
+five-variant log folder, so old and new metrics differ.
 """
 from __future__ import annotations
 
@@ -25,21 +26,22 @@ from analysis.provenance import REPO_ROOT
 DATE = "2026-12-14"
 DAY = "logs_Dec14_26"
 CHECKIN_REL = f"logs/{DAY}/demo_inspection/run/checkin_AM0100"
-#: the new night's check-in (all nine variants), adjudicated but not placed
+#: the new night's check-in (five variants), adjudicated but not placed
 NEW_CHECKIN_REL = f"logs/{DAY}/demo_inspection/run/checkin_AM0200"
-#: variants of the old (smaller) night; the new night has all nine
-OLD_VARIANTS = ("incumbent", "incumbent_off", "low_onset", "low_onset_off", "floor_0p030", "floor_0p070",
-                "low_onset_damping_1em3")
+#: variants of the old (smaller) night; the new night adds one. The claims and wiki blocks of
+#: the demo template name only these four.
+OLD_VARIANTS = ("incumbent", "incumbent_off", "low_onset", "low_onset_off")
+NEW_VARIANTS = OLD_VARIANTS + ("floor_0p030",)
 
 
 @dataclass
 class World:
     root: Path                # the fixed world folder (restored per test)
     template: Path            # demo template with runs.path / outputs.root inside the session
-    logs_full: Path           # nine demo logs
-    logs_old: Path            # seven of them (hard links)
+    logs_full: Path           # the new night's five demo logs
+    logs_old: Path            # the old night's four (hard links)
     cache: Path               # warm per-run result cache
-    new_metrics: list = field(default_factory=list)   # metrics.json of the full night
+    new_metrics: list = field(default_factory=list)   # metrics.json of the new night
     old_metrics: list = field(default_factory=list)
 
     @property
@@ -86,11 +88,6 @@ def wiki_from_head(dest: Path) -> None:
         tar.extractall(dest.parent / "_wiki_tar", members=members, filter="data")
     shutil.move(str(dest.parent / "_wiki_tar" / "wiki"), dest)
     shutil.rmtree(dest.parent / "_wiki_tar")
-
-
-def _must(out: faultkit.Outcome, what: str) -> faultkit.Outcome:
-    assert out.rc == 0, f"{what} failed ({out.rc}): {out.stderr[-2000:]}"
-    return out
 
 
 def restore(w: World, proto: Path) -> None:

@@ -23,6 +23,7 @@ import os
 import random
 import resource
 import signal
+import subprocess
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -320,7 +321,7 @@ def _fsize_limit(limit: int):
     return preexec
 
 
-@pytest.mark.parametrize("limit", [60_000, 150_000])
+@pytest.mark.parametrize("limit", [4_000, 60_000, pytest.param(150_000, marks=pytest.mark.heavy)])
 @pytest.mark.parametrize("stage", list(STAGE_ARGV))
 def test_file_size_limit_keeps_previous_outputs(world: World, stage: str, limit: int) -> None:
     """Under RLIMIT_FSIZE (as prlimit --fsize) writes past the limit fail with EFBIG in every
@@ -329,6 +330,7 @@ def test_file_size_limit_keeps_previous_outputs(world: World, stage: str, limit:
     out = faultkit.run(STAGE_ARGV[stage](world), cwd=world.root, preexec_fn=_fsize_limit(limit))
     after = faultkit.snapshot(world.root)
     if out.rc == 0:  # every file of this stage fitted under the limit: then it must be complete
+        assert limit > 4_000, f"{stage}: nothing it writes is below 4 kB, yet it succeeded"
         assert faultkit.incomplete_files(after) == []
         return
     lines = out.stderr.strip().splitlines()
@@ -337,3 +339,122 @@ def test_file_size_limit_keeps_previous_outputs(world: World, stage: str, limit:
     changed = sorted(k for k in before.keys() | after.keys() if before.get(k) != after.get(k))
     allowed = {k for k in changed if k.endswith(("report.log", "report.failed.tex"))}  # kept on purpose
     assert set(changed) - allowed == set(), f"{stage} under fsize {limit}: changed {changed}"
+
+
+# --- two of a stage at once ------------------------------------------------------------------
+
+def _start(w: World, args: list[str]):
+    return faultkit.popen(args, cwd=w.root)
+
+
+def _finish(p) -> faultkit.Outcome:
+    out, err = p.communicate(timeout=300)
+    return faultkit.Outcome(p.returncode, out, err, 0.0)
+
+
+def test_file_lock_times_out_with_a_clear_error(tmp_path: Path) -> None:
+    from analysis.fsutil import OutputError, file_lock
+
+    lock = tmp_path / ".checkin.lock"
+    with file_lock(lock):
+        with pytest.raises(OutputError, match=r"\.checkin\.lock: another check-in holds this lock; gave up after 0 s"):
+            with file_lock(lock, timeout_s=0.2):
+                pass
+    with file_lock(lock, timeout_s=0.2):  # released: taken at once
+        pass
+
+
+@pytest.mark.parametrize("dated", [True, False], ids=["day-lock", "out-lock"])
+def test_a_held_lock_makes_the_checkin_wait(world: World, dated: bool) -> None:
+    """While another holder has the day's lock (or the --out folder's), a check-in writes nothing."""
+    from analysis.fsutil import file_lock
+
+    run_dir = world.checkin.parent
+    if dated:
+        args = ["run", str(world.template), "--logs", str(world.logs_full), "--cache", str(world.cache),
+                "--jobs", "1", "--date", "2026-12-14"]
+        lock = world.day / ".checkin.lock"
+    else:
+        args = world.checkin_args()
+        lock = run_dir / f".{world.checkin.name}.lock"
+    before = faultkit.snapshot(world.root)
+    listed = faultkit.listing(world.root)
+    with file_lock(lock):
+        p = _start(world, args)
+        try:
+            p.wait(timeout=3.0)  # a warm check-in takes ~2 s; it must still be waiting
+            pytest.fail(f"the check-in finished while the lock was held: {p.communicate()}")
+        except subprocess.TimeoutExpired:
+            pass
+        assert faultkit.snapshot(world.root) == before
+        assert {x for x in faultkit.listing(world.root) - listed if not x.endswith(".lock")} == set()
+    out = _finish(p)
+    assert out.rc == 0, out.stderr
+    made = sorted(run_dir.glob("checkin_*")) if dated else [world.checkin]
+    assert all(load_checkin(m) for m in made)
+
+
+def test_two_checkins_into_one_folder_at_once(world: World) -> None:
+    """Old and new night into the same --out at once: the folder is one of them, whole."""
+    p1 = _start(world, world.checkin_args(logs=world.logs_old))
+    p2 = _start(world, world.checkin_args(logs=world.logs_full))
+    o1, o2 = _finish(p1), _finish(p2)
+    assert (o1.rc, o2.rc) == (0, 0), o1.stderr + o2.stderr
+    ck = load_checkin(world.checkin)
+    assert ck.metrics in (world.old_metrics, world.new_metrics)
+    runs = {r["run"] for r in ck.runs}
+    assert {m["run"] for m in ck.manifest["logs"]} == runs == {m["run"] for m in ck.metrics}
+    assert [p.name for p in world.checkin.parent.glob(".checkin_AM0100.*") if p.is_dir()] == []
+
+
+def test_two_dated_checkins_of_one_day_at_once(world: World) -> None:
+    args = ["run", str(world.template), "--logs", str(world.logs_full), "--cache", str(world.cache),
+            "--jobs", "1", "--date", "2026-12-14"]
+    before = {p.name for p in world.checkin.parent.glob("checkin_*")}
+    p1, p2 = _start(world, args), _start(world, args)
+    o1, o2 = _finish(p1), _finish(p2)
+    assert (o1.rc, o2.rc) == (0, 0), o1.stderr + o2.stderr
+    made = sorted(p for p in world.checkin.parent.glob("checkin_*") if p.name not in before)
+    assert 1 <= len(made) <= 2  # the same minute's folder twice, or two minutes
+    for m in made:
+        assert load_checkin(m).metrics == world.new_metrics
+    assert [p.name for p in world.checkin.parent.iterdir() if p.is_dir() and p.name.startswith(".")] == []
+
+
+def _entry_checkins(text: str) -> list[str]:
+    return [line.split("(`", 1)[1].split("`)", 1)[0] for line in text.splitlines() if line.startswith("- check-in: ")]
+
+
+def test_two_adjudications_at_once_do_not_interleave(world: World) -> None:
+    ledger, twin = world.day / "CLAIMS.md", world.day / "claims.jsonl"
+    old_md, old_jsonl = ledger.read_bytes(), twin.read_bytes()
+    p1 = _start(world, ["adjudicate", str(world.checkin)])
+    p2 = _start(world, ["adjudicate", str(world.new_checkin)])
+    o1, o2 = _finish(p1), _finish(p2)
+    assert (o1.rc, o2.rc) == (0, 0), o1.stderr + o2.stderr
+    md, jsonl = ledger.read_bytes(), twin.read_bytes()
+    assert md.startswith(old_md) and jsonl.startswith(old_jsonl)
+    assert md.count(b"# Claims ledger") == 1
+    added = _entry_checkins(md[len(old_md):].decode())
+    added_jsonl = [json.loads(x)["checkin"] for x in jsonl[len(old_jsonl):].splitlines()]
+    n = len(added) // 2
+    assert len(added) == 2 * n and n >= 1
+    assert added in ([added[0]] * n + [added[-1]] * n,) and added[0] != added[-1], f"interleaved: {added}"
+    assert added_jsonl == added, "CLAIMS.md and claims.jsonl received the entries in different orders"
+
+
+def test_two_placements_at_once_leave_one_of_them(world: World, world_proto) -> None:
+    """Old and new check-in placed into one wiki at once: the wiki equals one order of the two."""
+    place = lambda ck: ["place", str(ck), "--wiki", str(world.wiki)]  # noqa: E731
+    refs = []
+    for first, second in ((world.checkin, world.new_checkin), (world.new_checkin, world.checkin)):
+        restore(world, world_proto[1])
+        for ck in (first, second):
+            assert world.cli(*place(ck)).rc == 0
+        refs.append(faultkit.snapshot(world.wiki))
+    assert refs[0] != refs[1]
+    restore(world, world_proto[1])
+    p1, p2 = _start(world, place(world.checkin)), _start(world, place(world.new_checkin))
+    o1, o2 = _finish(p1), _finish(p2)
+    assert (o1.rc, o2.rc) == (0, 0), o1.stderr + o2.stderr
+    assert faultkit.snapshot(world.wiki) in refs
