@@ -80,6 +80,7 @@ class Log:
         self._cache = ColumnCache(cache_dir) if cache_dir is not False else None
         self._decoders: dict[int, ChannelDecoder | LogError] = {}
         self._times: dict[int, np.ndarray] = {}
+        self._order: dict[int, tuple[int, int]] = {}
         self.damage: list[Damage] = list(self._scan.damage)
         self._bad_chunks: set[int] = set()
         self._bypassed = 0
@@ -96,8 +97,10 @@ class Log:
                 per.setdefault(ch, []).append(t)
         infos = []
         for cid, ch in sorted(self._scan.channels.items()):
-            t = np.sort(np.concatenate(per[cid])) if cid in per else np.zeros(0, np.int64)
+            raw = np.concatenate(per[cid]) if cid in per else np.zeros(0, np.int64)
+            t = np.sort(raw)
             self._times[cid] = t
+            self._order[cid] = (int(np.count_nonzero(raw[1:] < raw[:-1])), int(np.count_nonzero(t[1:] == t[:-1])))
             schema = self._scan.schemas.get(ch.schema_id)
             infos.append(ChannelInfo(
                 cid, ch.topic, schema.name if schema else "", schema.encoding if schema else "",
@@ -188,6 +191,21 @@ class Log:
         """Sorted log times (ns) of every indexed message of ``topic`` (no decoding)."""
         ids = self.channel_ids(topic)
         return self._times[ids[0]] if len(ids) == 1 else np.sort(np.concatenate([self._times[i] for i in ids]))
+
+    def time_order(self, topic: str) -> tuple[int, int]:
+        """How far ``topic``'s indexed messages are from one message per log time, in order.
+
+        Returns:
+            ``(backwards, repeated)``: messages logged earlier than the message before them on
+            their channel (in file order), and messages whose log time another message of the
+            same channel already has. ``(0, 0)`` for a recorder's normal output; columns
+            (:meth:`arrays`) are sorted by log time either way.
+
+        Raises:
+            LogError: unknown topic (as :meth:`channel_ids`).
+        """
+        pairs = [self._order.get(i, (0, 0)) for i in self.channel_ids(topic)]
+        return sum(b for b, _ in pairs), sum(r for _, r in pairs)
 
     def decoder(self, topic: str) -> ChannelDecoder:
         """The channel's decoder; raises :class:`LogError` when it has none."""
