@@ -6,7 +6,9 @@ the figures need. It returns a JSON-able dict, so it runs the same in this proce
 process pool or a dask.distributed worker, and its result can be cached by content hash.
 
 A bad run never raises: its ``run["status"]`` is ``failed`` (nothing could be computed) or
-``damaged`` (computed from what the damaged log still holds), with the reasons listed.
+``damaged`` (computed from what the damaged log still holds, or from signals with holes:
+empty topics, out-of-order or repeated log times, NaN/inf, unaligned samples; see
+:mod:`analysis.checkin.quality`), with the reasons listed.
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ import numpy as np
 from analysis.errors import CheckinError
 
 #: Bump when what process_run computes changes: it keys the result cache.
-WORK_VERSION = "1"
+WORK_VERSION = "2"
 
 #: Templates already validated in this process, by (resolved path, sha256 of the bytes): a
 #: worker checking in many runs of one template parses and validates its YAML once (~55 ms a
@@ -133,6 +135,7 @@ def process_run(log_path: str, template_path: str, cache_dir: str | None | bool 
             benchmarks and cross-checks).
     """
     from analysis import open_log
+    from analysis.checkin.quality import signal_problems
     from analysis.checkin.reducers import reduce
     from analysis.checkin.signals import evaluate_signals, window_mask
     template = cached_template(template_path)
@@ -164,9 +167,10 @@ def process_run(log_path: str, template_path: str, cache_dir: str | None | bool 
             _note_damage(run, log)
 
     run["samples"] = int(len(signals.t_s))
-    for name, n in signals.n_unaligned.items():
-        if n:
-            run["reasons"].append(f"signal {name}: {n} clock samples had no source sample within tolerance (NaN)")
+    problems = signal_problems(template, signals, log)  # empty topics, time order, NaN/inf, unaligned
+    if problems:
+        run["reasons"] += problems
+        run["status"] = "damaged" if run["status"] == "ok" else run["status"]
     masks: dict[str, np.ndarray | CheckinError] = {}
     for wname, wspec in template.windows.items():
         try:

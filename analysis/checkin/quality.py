@@ -1,0 +1,110 @@
+"""What a log's signals lack, as reasons a run is marked ``damaged`` for.
+
+The per-run work (:func:`analysis.checkin.runwork.process_run`) computes metrics from whatever
+a log holds; this module says, one reason each, where that differs from a recorder's normal
+output, so a bad run is never reported as ``ok``:
+
+- a topic the template reads that has no messages at all (its signals are NaN throughout);
+- messages logged out of order, or several at one log time (the signals sort them, and keep
+  the last written of a repeated time: the counts say how many were superseded);
+- logged values that are NaN or infinite (the reducers skip them; ``n_nonfinite`` per metric);
+- clock samples where a signal had no source sample within tolerance (NaN there).
+
+Each check is a small function in :data:`CHECKS`; :func:`signal_problems` runs them all.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from analysis.errors import CheckinError
+
+#: (template, signals, log) -> reasons (one line each)
+Check = Callable[[Any, Any, Any], list[str]]
+
+
+def _topic_signals(template: Any) -> dict[str, list[str]]:
+    """Topic -> the template's signals read from it, in template order."""
+    out: dict[str, list[str]] = {}
+    for name, spec in template.signals.items():
+        if spec.kind == "topic":
+            out.setdefault(spec.topic, []).append(name)
+    return out
+
+
+def empty_topics(template: Any, signals: Any, log: Any) -> list[str]:
+    """Topics the template reads whose channel holds no message."""
+    out = []
+    for topic, names in _topic_signals(template).items():
+        try:
+            n = len(log.log_times(topic))
+        except CheckinError:
+            continue  # a missing topic fails the run before this point
+        if n == 0:
+            out.append(f"topic {topic}: no messages in the log; signals {', '.join(names)} are NaN throughout")
+    return out
+
+
+def time_order(template: Any, signals: Any, log: Any) -> list[str]:
+    """Messages out of log-time order, and messages repeating a log time, per topic read."""
+    out = []
+    for topic in _topic_signals(template):
+        try:
+            back, repeated = log.time_order(topic)
+        except (CheckinError, AttributeError):
+            continue
+        if back:
+            out.append(f"topic {topic}: {back} messages logged earlier than the message before them "
+                       f"(out of order; sorted by log time)")
+        if repeated:
+            out.append(f"topic {topic}: {repeated} messages repeat a log time of an earlier one "
+                       f"(the last written of each time is used, {repeated} superseded)")
+    return out
+
+
+def nonfinite(template: Any, signals: Any, log: Any) -> list[str]:
+    """Clock samples where a logged signal is NaN or infinite (not counting unaligned ones)."""
+    out = []
+    for names in _topic_signals(template).values():
+        for name in names:
+            v = np.asarray(signals.values.get(name))
+            if v.dtype.kind != "f" or v.size == 0:
+                continue
+            finite = np.isfinite(v) if v.ndim == 1 else np.isfinite(v.reshape(len(v), -1)).all(axis=1)
+            n = int(np.count_nonzero(~finite)) - int(signals.n_unaligned.get(name, 0))
+            if n > 0:
+                out.append(f"signal {name}: {n} clock samples hold NaN or infinite logged values "
+                           f"(skipped by the reducers)")
+    return out
+
+
+def unaligned(template: Any, signals: Any, log: Any) -> list[str]:
+    """Clock samples where a logged signal had no source sample within tolerance."""
+    return [f"signal {name}: {n} clock samples had no source sample within tolerance (NaN)"
+            for names in _topic_signals(template).values() for name in names
+            if (n := int(signals.n_unaligned.get(name, 0)))]
+
+
+#: name -> check; reasons come out in this order
+CHECKS: dict[str, Check] = {
+    "empty_topics": empty_topics,
+    "time_order": time_order,
+    "nonfinite": nonfinite,
+    "unaligned": unaligned,
+}
+
+
+def signal_problems(template: Any, signals: Any, log: Any) -> list[str]:
+    """Every reason of :data:`CHECKS` for one run's signals.
+
+    Args:
+        template: the loaded template (its topic signals are checked).
+        signals: the run's :class:`~analysis.checkin.signals.Signals`.
+        log: the opened :class:`~analysis.ingest.Log` (for message times and counts).
+
+    Returns:
+        One-line reasons, empty for a clean log.
+    """
+    return [reason for check in CHECKS.values() for reason in check(template, signals, log)]
