@@ -16,6 +16,7 @@ import argparse
 import contextlib
 import glob as globmod
 import json
+import logging
 import os
 import shutil
 import sys
@@ -30,7 +31,8 @@ from typing import Any
 import numpy as np
 
 from analysis.errors import CheckinError
-from analysis.fsutil import DIR_MODE, OutputError, atomic_write_bytes, atomic_write_text, file_lock, replace_dir
+from analysis.fsutil import (DIR_MODE, OutputError, atomic_write_bytes, atomic_write_text, confined, file_lock,
+                             replace_dir)
 from analysis.provenance import REPO_ROOT, now_iso, sha256_bytes, sha256_file, stamp
 
 DEMO_TEMPLATE = REPO_ROOT / "analysis_YAMLs" / "templates" / "checkin.yaml"
@@ -180,6 +182,11 @@ def _fan_out_dask(paths, template_path, cache_arg, scheduler, bar, decoder) -> I
     except (OSError, TimeoutError) as err:
         raise OrchestratorError(f"--scheduler {scheduler}: cannot reach the dask scheduler ({err})") from err
     here = {os.path.abspath(p): str(p) for p in paths}
+    # A lost scheduler is reported below in one line; the client's own reconnect attempts
+    # would log tracebacks (ERROR) on the way.
+    quiet = logging.getLogger("distributed.client")
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL)
     try:
         futures = client.map(process_run, list(here), template_path=os.path.abspath(template_path),
                              cache_dir=os.path.abspath(cache_arg) if cache_arg else cache_arg, decoder=decoder,
@@ -205,13 +212,16 @@ def _fan_out_dask(paths, template_path, cache_arg, scheduler, bar, decoder) -> I
                                     f"its dask task killed every worker that ran it (KilledWorker: {why}); "
                                     "the log may crash or exhaust a worker")
             except (OSError, TimeoutError, CancelledError) as err:  # FutureCancelledError: connection lost
+                why = " ".join(str(err).split())
                 raise OrchestratorError(f"--scheduler {scheduler}: lost the dask cluster during the check-in "
-                                        f"({type(err).__name__}: {err})") from err
+                                        f"({type(err).__name__}: {why})") from err
             res["run"]["log"] = here[res["run"]["log"]]
             yield res
             bar.update(1)
     finally:
-        client.close()
+        with contextlib.suppress(Exception):
+            client.close()
+        quiet.setLevel(level)
 
 
 class _NoBar:
@@ -299,6 +309,8 @@ def run_checkin(
     run_dir = day_dir / experiment / "run"
     checkin_id = f"checkin_{clock_id(when)}"
     final = Path(out) if out else run_dir / checkin_id
+    if not out:  # the dated layout stays inside the output root, symlinks below it included
+        confined(template.output_root, final, "check-in folder")
 
     with _output_locks(day_dir, final, dated=not out):
         _clear_stale(final)
