@@ -11,7 +11,9 @@ keys (with the nearest valid name suggested), missing required keys, wrong types
 from __future__ import annotations
 
 import difflib
+import math
 import os
+import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -210,6 +212,23 @@ def type_ok(value: Any, types: type | tuple[type, ...]) -> bool:
     return isinstance(value, types)
 
 
+def number_problem(value: Any, types: type | tuple[type, ...] | None) -> str | None:
+    """Why ``value`` cannot be used as a float of a ``float`` field, or None.
+
+    YAML integers have no size limit (``1e400`` written as digits) and ``.nan`` parses: the
+    first overflows the moment it meets float arithmetic, the second compares false with
+    everything. Both are refused wherever a number is expected.
+    """
+    types = types if isinstance(types, tuple) else (types,)
+    if float not in types or isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    if isinstance(value, int) and abs(value) > sys.float_info.max:
+        return f"{_describe(value)} is too large for a number (at most about 1.8e308)"
+    if isinstance(value, float) and math.isnan(value):
+        return "must be a number, got nan"
+    return None
+
+
 def type_name(types: type | tuple[type, ...]) -> str:
     types = types if isinstance(types, tuple) else (types,)
     return " or ".join(_TYPE_NAMES.get(t, t.__name__) for t in types)
@@ -244,6 +263,8 @@ def check_value(doc: YamlDoc, path: Path_, value: Any, spec: Field) -> None:
     """Type, choices and custom check of one value (see :class:`Field`)."""
     if spec.types is not None and not type_ok(value, spec.types):
         raise doc.error(path, f"expected {type_name(spec.types)}, got {_describe(value)}")
+    if (problem := number_problem(value, spec.types)) is not None:
+        raise doc.error(path, problem)
     if spec.choices is not None and value not in spec.choices:
         raise doc.error(path, f"'{value}' is not one of {', '.join(map(str, spec.choices))}{suggest(str(value), map(str, spec.choices))}")
     if spec.check is not None:

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from analysis.errors import CheckinError
-from analysis.yamlio import Field, suggest, type_name, type_ok
+from analysis.yamlio import Field, number_problem, suggest, type_name, type_ok
 
 #: A sample interval more than this many nominal periods long is a gap (see module docstring).
 GAP_FACTOR = 1.5
@@ -323,6 +323,9 @@ def check_params(spec: ReducerSpec, params: Mapping[str, Any]) -> dict[str, Any]
             continue
         if fld.types is not None and not type_ok(params[key], fld.types):
             raise ReducerError(f"reducer '{spec.name}': parameter '{key}' must be {type_name(fld.types)}, got {params[key]!r}")
+        if (problem := number_problem(params[key], fld.types)) is not None:
+            raise ReducerError(f"reducer '{spec.name}': parameter '{key}' {problem.removeprefix('must be ')}"
+                               if problem.startswith("must") else f"reducer '{spec.name}': parameter '{key}': {problem}")
         out[key] = params[key]
     return out
 
