@@ -232,6 +232,18 @@ def _non_negative(value: Any) -> str | None:
     return None if value >= 0 and math.isfinite(value) else f"must be a finite number >= 0, got {value}"
 
 
+#: Longest alignment tolerance: log times are int64 nanoseconds (9.2e9 s in all).
+MAX_TOLERANCE_S = 1e9
+#: Most bootstrap resamples a claim may ask for (each is a row of indices per run).
+MAX_BOOTSTRAP = 100_000
+
+
+def _tolerance(value: Any) -> str | None:
+    if not (value >= 0 and math.isfinite(value)):
+        return f"must be a finite number >= 0, got {value}"
+    return None if value <= MAX_TOLERANCE_S else f"must be at most {MAX_TOLERANCE_S:g} s (log times are int64 nanoseconds), got {value:g}"
+
+
 def _finite(value: Any) -> str | None:
     return None if math.isfinite(value) else f"must be a finite number, got {value}"
 
@@ -317,7 +329,7 @@ _RUNS = {
 _ALIGNMENT = {
     "clock": Field(str, required=True, check=_printable, help="topic whose log times are the common time base"),
     "method": Field(str, default="previous", choices=ALIGN_METHODS),
-    "tolerance_s": Field(float, required=True, check=_non_negative,
+    "tolerance_s": Field(float, required=True, check=_tolerance,
                          help="a source sample further than this from the clock time gives NaN"),
 }
 
@@ -333,7 +345,7 @@ _SIGNAL = {
     "unit": Field(str),
     "description": Field(str, default=""),
     "align": Field(str, choices=ALIGN_METHODS),
-    "tolerance_s": Field(float, check=_non_negative),
+    "tolerance_s": Field(float, check=_tolerance),
 }
 
 _WINDOW = {
@@ -393,7 +405,8 @@ _EVIDENCE = {
     "min_samples": Field(int, default=Evidence.min_samples, check=lambda v: None if v >= 1 else "must be >= 1"),
     "confidence": Field(float, default=Evidence.confidence,
                         check=lambda v: None if 0 < v < 1 else f"must be between 0 and 1 (exclusive), got {v}"),
-    "bootstrap": Field(int, default=Evidence.bootstrap, check=lambda v: None if v >= 1 else "must be >= 1"),
+    "bootstrap": Field(int, default=Evidence.bootstrap,
+                       check=lambda v: None if 1 <= v <= MAX_BOOTSTRAP else f"must be between 1 and {MAX_BOOTSTRAP}, got {v}"),
 }
 
 
