@@ -10,6 +10,10 @@ once, reused afterwards):
   warm       the same check-in again on that cache folder (nothing changed)
   mcap-ros2  the same check-in with the ingest switched to mcap-ros2-support decoding
              (``decoder="mcap-ros2"``, no cache: the reference pipeline, the baseline of the ratios)
+  cold, cache off  our check-in with no cache folder at all (no Parquet / result / figure
+             writes): the like-for-like comparison with mcap-ros2
+  ... its fan-out  the part of that check-in spent in the Orchestrator's fan-out (the per-run
+             work over the pool); the rest is drawing the overlays, tables, hashing
   per-run    the per-run stage alone (``process_run`` in this process, no cache), ours and
              mcap-ros2, summed over the runs: the part of the check-in the decoder changes
 
@@ -40,6 +44,7 @@ from analysis.checkin.orchestrator import DEMO_TEMPLATE, find_logs, run_checkin 
 from analysis.checkin.runwork import process_run  # noqa: E402
 from analysis.demo.campaign import DEFAULT_CAMPAIGN, simulate_campaign  # noqa: E402
 from analysis.demo.config import load_campaign  # noqa: E402
+from bench_scale import FanOutClock  # noqa: E402  (bench/ is on sys.path: the script's folder)
 
 DATA = HERE / "data" / "checkin"
 CHECKIN = HERE.parent / ".venv" / "bin" / "checkin"
@@ -76,17 +81,22 @@ def timed_checkin(logs: Path, cache: Path | bool, jobs: int, decoder: str = "nat
     its reaped workers, are appended to :data:`CPU` under the same call)."""
     out = Path(tempfile.mkdtemp(prefix="bench-checkin-"))
     try:
-        t, c = time.perf_counter(), _cpu()
-        run_checkin(DEMO_TEMPLATE, logs=logs, out=out / "c", cache_dir=cache, jobs=jobs, progress=False,
-                    decoder=decoder)
-        CPU.append(_cpu() - c)
-        return time.perf_counter() - t
+        with FanOutClock() as clock:
+            t, c = time.perf_counter(), _cpu()
+            run_checkin(DEMO_TEMPLATE, logs=logs, out=out / "c", cache_dir=cache, jobs=jobs, progress=False,
+                        decoder=decoder)
+            CPU.append(_cpu() - c)
+            dt = time.perf_counter() - t
+        FAN.append(clock.seconds)
+        return dt
     finally:
         shutil.rmtree(out, ignore_errors=True)
 
 
 #: CPU seconds of the last timed_checkin calls (load-independent: what the check-in cost the machine)
 CPU: list[float] = []
+#: seconds of the Orchestrator's fan-out (the per-run work over the pool) in the same calls
+FAN: list[float] = []
 
 
 def timed_cli(logs: Path, cache: Path, jobs: int) -> float:
@@ -119,6 +129,8 @@ def trio(logs: Path, repeats: int, jobs: int, *, cli: bool = False, stage: bool 
         rows.setdefault(name, []).append(fn())
         if len(CPU) > n:
             rows.setdefault(f"{name} (CPU s)", []).append(CPU[-1])
+            if name in ("cold", "mcap-ros2", "cold, cache off"):
+                rows.setdefault(f"{name}: its fan-out", []).append(FAN[-1])
 
     for _ in range(repeats):
         cache = Path(tempfile.mkdtemp(prefix="bench-cache-"))
@@ -128,6 +140,7 @@ def trio(logs: Path, repeats: int, jobs: int, *, cli: bool = False, stage: bool 
         finally:
             shutil.rmtree(cache, ignore_errors=True)
         add("mcap-ros2", lambda: timed_checkin(logs, False, jobs, decoder="mcap-ros2"))
+        add("cold, cache off", lambda: timed_checkin(logs, False, jobs))
         if stage:
             add("per-run, ours", lambda: per_run(logs, "native"))
             add("per-run, mcap-ros2", lambda: per_run(logs, "mcap-ros2"))
@@ -144,7 +157,7 @@ def trio(logs: Path, repeats: int, jobs: int, *, cli: bool = False, stage: bool 
 def print_trio(label: str, n: int, r: dict[str, float]) -> None:
     print(f"\n{label} ({n} runs)")
     print("| what | median (s) | ratio |\n|---|---:|---|")
-    r = dict(sorted(r.items(), key=lambda kv: kv[0].endswith("(CPU s)")))
+    r = dict(sorted(r.items(), key=lambda kv: (kv[0].endswith("(CPU s)"), kv[0].endswith("fan-out"))))
     notes = {
         "cold": f"mcap-ros2 / cold = {r['mcap-ros2'] / r['cold']:.1f}x",
         "warm": f"cold / warm = {r['cold'] / r['warm']:.1f}x",
@@ -153,6 +166,11 @@ def print_trio(label: str, n: int, r: dict[str, float]) -> None:
     if "per-run, ours" in r:
         notes["per-run, ours"] = f"mcap-ros2 / ours = {r['per-run, mcap-ros2'] / r['per-run, ours']:.1f}x"
         notes["per-run, mcap-ros2"] = "baseline of the row above"
+    notes["cold, cache off"] = f"mcap-ros2 / this = {r['mcap-ros2'] / r['cold, cache off']:.1f}x"
+    if "cold: its fan-out" in r:
+        notes["cold: its fan-out"] = f"mcap-ros2's fan-out / this = {r['mcap-ros2: its fan-out'] / r['cold: its fan-out']:.1f}x"
+        notes["cold, cache off: its fan-out"] = (f"mcap-ros2's fan-out / this = "
+                                                 f"{r['mcap-ros2: its fan-out'] / r['cold, cache off: its fan-out']:.1f}x")
     if "cold (CPU s)" in r:
         notes["cold (CPU s)"] = f"mcap-ros2 / cold = {r['mcap-ros2 (CPU s)'] / r['cold (CPU s)']:.1f}x"
         notes["warm (CPU s)"] = f"cold / warm = {r['cold (CPU s)'] / r['warm (CPU s)']:.1f}x"
