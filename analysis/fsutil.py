@@ -6,6 +6,7 @@
   destination is never missing, not even for an instant.
 - :func:`atomic_write_many`: several files, all staged and synced before any is renamed in,
   so a full disk changes none of them; :func:`append_locked_many` for twin ledgers.
+- :func:`confined`: a target resolved through symlinks must stay inside its root.
 - :func:`file_lock`: an advisory ``flock`` on a side file, for outputs shared by processes.
 - :func:`append_locked`: append-only ledgers (CLAIMS.md, claims.jsonl) under the lock; the
   whole ledger is rewritten atomically with the old bytes kept as a prefix, so a crash
@@ -137,6 +138,24 @@ def atomic_write_many(files: Mapping[str | os.PathLike, bytes]) -> list[Path]:
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     """Write UTF-8 ``text`` to ``path`` atomically. See :func:`atomic_write_bytes`."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def confined(root: str | os.PathLike, target: str | os.PathLike, what: str = "output") -> Path:
+    """``target`` resolved through every symlink, required to stay inside ``root``.
+
+    ``root`` itself may be a symlink (outputs on another disk): it is resolved once, and
+    everything below it must resolve below that. A symlink further down that leaves it (a
+    day folder or a reports folder pointing elsewhere) is refused before anything is written.
+
+    Raises:
+        OutputError: ``target`` resolves outside ``root``.
+    """
+    real_root = Path(root).resolve()
+    resolved = Path(target).resolve()
+    if resolved != real_root and real_root not in resolved.parents:
+        raise OutputError(f"{target}: {what} resolves to {resolved}, outside {root}; refusing to write there "
+                          "(a symlink below the output folder leaves it)")
+    return resolved
 
 
 _AT_FDCWD = -100

@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from analysis.errors import CheckinError
-from analysis.fsutil import atomic_write_bytes, atomic_write_text, file_lock
+from analysis.fsutil import atomic_write_bytes, atomic_write_text, confined, file_lock
 from analysis.provenance import stamp
 from analysis.report.checkin_data import Checkin, load_checkin
 from analysis.report.render import TexSafe, render, tex_environment, tex_num, tex_pct
@@ -60,8 +60,13 @@ class ReportResult:
 
 
 def report_dir(checkin: Checkin) -> Path:
-    """``<run>/reports/run_<slot>`` for the check-in ``<run>/checkin_<slot>``."""
-    return checkin.path.resolve().parent / "reports" / f"run_{checkin.slot}"
+    """``<run>/reports/run_<slot>`` for the check-in ``<run>/checkin_<slot>``.
+
+    Raises:
+        OutputError: ``reports`` (or the slot's folder) is a symlink that leaves ``<run>``.
+    """
+    run = checkin.path.resolve().parent
+    return confined(run, run / "reports" / f"run_{checkin.slot}", "report folder")
 
 
 # --- context --------------------------------------------------------------------------
