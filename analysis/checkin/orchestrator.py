@@ -23,6 +23,7 @@ import sys
 import tempfile
 from collections.abc import Callable, Iterator
 from concurrent.futures import CancelledError, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -156,9 +157,18 @@ def _fan_out(paths: list[Path], template_path: Path, cache_arg: Any, *, jobs: in
         else:
             with ProcessPoolExecutor(max_workers=jobs) as pool:
                 futures = [pool.submit(process_run, str(p), str(template_path), cache_arg, decoder) for p in paths]
-                for fut in as_completed(futures):
-                    yield fut.result()
-                    bar.update(1)
+                done = 0
+                try:
+                    for fut in as_completed(futures):
+                        yield fut.result()
+                        done += 1
+                        bar.update(1)
+                except BrokenProcessPool as err:
+                    raise OrchestratorError(
+                        f"a local worker process died during the check-in (killed by the system: out of memory?); "
+                        f"{done} of {len(paths)} runs had finished (cached, unless --no-cache: a rerun does only the "
+                        f"rest); with --scheduler a run that kills its worker is checked in as failed instead "
+                        f"(docs/cluster.md)") from err
     finally:
         bar.close()
 

@@ -141,3 +141,39 @@ def test_a_log_that_kills_its_workers_fails_alone(mc_logs: Path, tmp_path: Path)
     got = {k: v for k, v in _by_run(dist.records).items() if k[0] != dead["run"]}
     assert got == want  # every other run is checked in, unchanged
     assert (dist.checkin_dir / "runs.json").is_file()
+
+
+_REAL_PROCESS_RUN = None
+
+
+def _lethal_process_run(log_path, *a, **kw):
+    """Module-level (picklable by reference into a forked pool worker): dies on LETHAL."""
+    import os
+
+    if Path(log_path).stem == LETHAL:
+        os._exit(17)
+    return _REAL_PROCESS_RUN(log_path, *a, **kw)
+
+
+def test_a_killed_local_worker_is_a_one_line_error_and_finished_runs_stay_cached(
+        mc_logs: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture) -> None:
+    from analysis.checkin import runwork
+    from analysis.checkin.orchestrator import OrchestratorError
+    from analysis.cli import main as cli_main
+
+    global _REAL_PROCESS_RUN
+    _REAL_PROCESS_RUN = runwork.process_run
+    monkeypatch.setattr(runwork, "process_run", _lethal_process_run)  # the pool forks after this
+    cache = tmp_path / "cache"
+    with pytest.raises(OrchestratorError, match=r"local worker process died .* (\d+) of 12 runs had finished") as info:
+        run_checkin(DEMO_TEMPLATE, logs=mc_logs, out=tmp_path / "c", cache_dir=cache, jobs=2, progress=False)
+    assert "\n" not in str(info.value)
+    assert not (tmp_path / "c").exists()
+    done = int(re.search(r"(\d+) of 12", str(info.value)).group(1))
+    assert len(list((cache / "results").glob("*.json"))) == done  # what finished is cached
+
+    code = cli_main(["run", "--logs", str(mc_logs), "--out", str(tmp_path / "c2"), "--cache", str(cache), "--jobs", "2"])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert [line for line in err.splitlines() if "error" in line][0].startswith("checkin run: error: a local worker")
+    assert len(list((cache / "results").glob("*.json"))) >= done  # the rerun kept (and added to) the cache
