@@ -203,6 +203,26 @@ def boundary_campaign(w: World, proto: Path, stage: Stage, tmp: Path,
     return ks
 
 
+#: most boundary kills per stage in the heavy sweep (spread evenly over the candidates)
+HEAVY_BOUNDARIES = 24
+
+
+def at_every_rename(trace: list[str]) -> list[int]:
+    """Right after every rename into place and right after the mutation that follows it."""
+    ks = sorted({k for r in renames(trace) for k in (r, r + 1) if k <= len(trace)})
+    if len(ks) > HEAVY_BOUNDARIES:
+        step = len(ks) / HEAVY_BOUNDARIES
+        ks = sorted({ks[int(i * step)] for i in range(HEAVY_BOUNDARIES)} | {ks[-1]})
+    return ks
+
+
+@pytest.mark.heavy
+@pytest.mark.parametrize("stage", list(STAGES))
+def test_sigkill_on_every_rename(world: World, world_proto, stage: str, tmp_path: Path) -> None:
+    ks = boundary_campaign(world, world_proto[1], STAGES[stage], tmp_path, at_every_rename)
+    assert ks, f"{stage}: no rename in its trace"
+
+
 def test_checkin_swap_never_leaves_the_folder_missing(world: World, world_proto, tmp_path: Path) -> None:
     """Kill right after each of the last renames (the folder swap) and the first clean-up step."""
     def around_swap(trace: list[str]) -> list[int]:
