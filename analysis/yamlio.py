@@ -30,6 +30,9 @@ MAX_BYTES = 1 << 20
 #: Largest number of nodes produced after alias expansion.
 MAX_NODES = 200_000
 _MERGE_TAG = "tag:yaml.org,2002:merge"
+#: libyaml's composer when PyYAML has it: ~10x faster than the pure-Python one (a 1 MB file
+#: in 0.2 s instead of 2 s) and it refuses nesting deeper than 1000 levels itself.
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 class YamlError(CheckinError):
@@ -104,7 +107,7 @@ def parse_yaml(raw: bytes | str, path: str | os.PathLike = "<string>", *, max_no
     else:
         text = raw
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = yaml.compose(text, Loader=_LOADER)
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         where = f"{path}:{mark.line + 1}" if mark else f"{path}"
