@@ -365,10 +365,13 @@ def check_run(ref: Reference, intact: dict, case: Case, path: Path) -> str:
         assert run["status"] == "damaged" and run["damage"], f"{where}: {run['status']} {run['reasons']}"
         text = " ".join(run["reasons"])
         assert "damaged log" in text, where
+        counted = sum(d["count"] or 0 for d in run["damage"])
+        if counted:
+            assert f"{counted} messages lost" in text, f"{where}: {text}"
         if case.kind == "cut":
             assert any(d["kind"] == "truncated" for d in run["damage"]) or "no footer" in text, where
-        else:
-            assert "messages lost" in text, f"{where}: {text}"
+        elif not counted:  # the damage took the count with it (chunk and its indexes): it says so
+            assert "lost" in text or "skipped" in text, f"{where}: {text}"
     if run["status"] == "ok":
         assert run["damage"] == [] and _values(out) == _values(intact), f"{where}: ok but not the intact run"
     return run["status"]
