@@ -186,6 +186,9 @@ def boundary_campaign(w: World, proto: Path, stage: Stage, tmp: Path,
     """Kill the stage right after each chosen mutation (1-based), each time from the old world."""
     old = faultkit.snapshot(w.root)
     args = stage.args(w)
+    warm = w.cli(*args)  # fills any cache this code has not filled yet, so every run below is alike
+    assert warm.rc == 0, warm.stderr[-2000:]
+    restore(w, proto)
     trace = mutation_trace(w, args, tmp)
     n = len(trace)
     new = faultkit.snapshot(w.root)
@@ -224,12 +227,13 @@ def test_sigkill_on_every_rename(world: World, world_proto, stage: str, tmp_path
 
 
 def test_checkin_swap_never_leaves_the_folder_missing(world: World, world_proto, tmp_path: Path) -> None:
-    """Kill right after each of the last renames (the folder swap) and the first clean-up step."""
+    """Kill right after each of the last two renames (with a two-step swap: the old folder moved
+    aside, then the new one in) and right after the step that follows the last (the clean-up)."""
     def around_swap(trace: list[str]) -> list[int]:
-        last = renames(trace)[-2:]
-        return sorted({k for r in last for k in (r, r + 1)})
+        *_, before_last, last = renames(trace)
+        return [before_last, last, last + 1]
     ks = boundary_campaign(world, world_proto[1], STAGES["checkin"], tmp_path, around_swap)
-    assert len(ks) >= 3
+    assert len(ks) == 3
 
 
 # --- a full disk, a folder that is a file, a size limit -------------------------------------
@@ -384,7 +388,7 @@ def test_file_lock_times_out_with_a_clear_error(tmp_path: Path) -> None:
         pass
 
 
-@pytest.mark.parametrize("dated", [True, False], ids=["day-lock", "out-lock"])
+@pytest.mark.parametrize("dated", [pytest.param(True, marks=pytest.mark.heavy), False], ids=["day-lock", "out-lock"])
 def test_a_held_lock_makes_the_checkin_wait(world: World, dated: bool) -> None:
     """While another holder has the day's lock (or the --out folder's), a check-in writes nothing."""
     from analysis.fsutil import file_lock
