@@ -211,6 +211,24 @@ def first_error(log_text: str) -> str:
     return "no '!' line in the log"
 
 
+def _compile_reason(log_text: str, output: str) -> str:
+    """The first ``!`` line of the log or of latexmk's output; else how the engine ended
+    (pdflatex killed mid-write, e.g. by SIGXFSZ under a file-size limit, logs no ``!`` line)."""
+    for text in (log_text, output):
+        why = first_error(text)
+        if not why.startswith("no '!' line"):
+            return why
+    codes = [int(c) for c in re.findall(r"gave return code (\d+)", output)]
+    if not codes:
+        return first_error(log_text)
+    code = codes[-1]
+    try:
+        died = f", killed by {signal.Signals(code - 128).name}" if code > 128 else ""
+    except ValueError:
+        died = ""
+    return f"pdflatex ended with return code {code}{died} and no '!' line in the log"
+
+
 def compile_pdf(tex_path: Path, assets: list[Path], *, timeout_s: float = COMPILE_TIMEOUT_S,
                 tex: str | None = None) -> Path:
     """Compile ``tex_path`` with latexmk in a temp folder beside it; move the PDF in.
@@ -266,7 +284,8 @@ def compile_pdf(tex_path: Path, assets: list[Path], *, timeout_s: float = COMPIL
                 atomic_write_text(kept, log_text)
                 if tex is not None:  # the source the log's line numbers refer to
                     atomic_write_text(tex_path.with_name("report.failed.tex"), tex)
-            raise ReportError(f"{tex_path}: PDF compile failed: {first_error(log_text)} (log: {kept}); report.pdf not updated")
+            raise ReportError(f"{tex_path}: PDF compile failed: {_compile_reason(log_text, output)} (log: {kept}); "
+                              "report.pdf not updated")
         if tex is not None:
             atomic_write_text(tex_path, tex)
         try:

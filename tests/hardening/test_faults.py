@@ -482,3 +482,16 @@ def test_two_placements_at_once_leave_one_of_them(world: World, world_proto) -> 
     o1, o2 = _finish(p1), _finish(p2)
     assert (o1.rc, o2.rc) == (0, 0), o1.stderr + o2.stderr
     assert faultkit.snapshot(world.wiki) in refs
+
+
+def test_a_compile_that_cannot_write_its_pdf_says_why(world: World) -> None:
+    """Under a 200 kB file-size limit everything of the report fits but the PDF: the one error
+    line quotes pdflatex's reason, and report.tex and report.pdf stay the old pair."""
+    (rep_dir,) = world.checkin.parent.glob("reports/run_*")
+    old = {n: (rep_dir / n).read_bytes() for n in ("report.tex", "report.pdf")}
+    assert len(old["report.pdf"]) > 200_000 > max(p.stat().st_size for p in rep_dir.glob("fig*.pdf"))
+    out = faultkit.run(["report", str(world.checkin)], cwd=world.root, preexec_fn=_fsize_limit(200_000))
+    line = out.stderr.strip().splitlines()[-1]
+    assert out.rc == 2 and "PDF compile failed" in line, out.stderr
+    assert "File too large" in line or "killed by SIGXFSZ" in line, line
+    assert {n: (rep_dir / n).read_bytes() for n in old} == old
