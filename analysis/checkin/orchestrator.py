@@ -355,6 +355,9 @@ def run_checkin(
             }
             atomic_write_text(staging / "manifest.json", json.dumps(manifest, indent=1))
             _swap_in(staging, final)
+        except OutputError as err:  # name the folder the user asked for, not the hidden staging one
+            shutil.rmtree(staging, ignore_errors=True)
+            raise OutputError(f"{final}: check-in not written, the previous one (if any) is kept: {err}") from err
         except BaseException:
             shutil.rmtree(staging, ignore_errors=True)
             raise

@@ -292,6 +292,8 @@ def test_full_disk_keeps_previous_outputs(world: World, world_proto, stage: str,
         fsync.at = min(at, counter.calls)
     line = cli_error(argv, capsys)
     assert "disk full" in line and fsync.calls >= fsync.at
+    if stage == "checkin":  # the folder the user asked for is named first, not the staging one
+        assert line.startswith(f"checkin run: error: {world.checkin}: check-in not written"), line
     after = faultkit.snapshot(world.root)
     changed = sorted(k for k in before.keys() | after.keys() if before.get(k) != after.get(k))
     assert changed == [], f"{stage}: ENOSPC at fsync {at} changed {changed}"
