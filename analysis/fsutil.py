@@ -18,6 +18,7 @@ import contextlib
 import ctypes
 import errno
 import fcntl
+import glob
 import os
 import shutil
 import tempfile
@@ -133,6 +134,22 @@ def atomic_write_many(files: Mapping[str | os.PathLike, bytes]) -> list[Path]:
             raise OutputError(f"{err} ({len(done)} of {len(staged)} files of this update were already replaced)") from err
         done.append(path)
     return done
+
+
+def clear_stale_temps(path: str | os.PathLike) -> list[Path]:
+    """Remove the temp files (``.<name>.XXXX.tmp``) a killed writer left beside ``path``.
+
+    Only safe while holding the lock every writer of ``path`` takes (a live writer's temp
+    file looks the same); the ledgers, the wiki and the report folder have such locks.
+    """
+    path = Path(path)
+    removed = []
+    for p in path.parent.glob(f".{glob.escape(path.name)}.*.tmp"):
+        with contextlib.suppress(OSError):
+            if p.is_file() and not p.is_symlink():
+                p.unlink()
+                removed.append(p)
+    return removed
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
@@ -271,6 +288,7 @@ def append_locked(path: str | os.PathLike, text: str) -> Path:
     """
     path = Path(path)
     with file_lock(path.with_name(path.name + ".lock")):
+        clear_stale_temps(path)
         atomic_write_bytes(path, _ledger_bytes(path, text))
     return path
 
@@ -292,6 +310,7 @@ def append_locked_many(appends: Mapping[str | os.PathLike, str],
     with contextlib.ExitStack() as stack:
         for path in ledgers:
             stack.enter_context(file_lock(path.with_name(path.name + ".lock")))
+            clear_stale_temps(path)
         files: dict[Path, bytes] = {path: _ledger_bytes(path, texts[path]) for path in ledgers}
         files.update({Path(p): data for p, data in (also or {}).items()})
         return atomic_write_many(files)

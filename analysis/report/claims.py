@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 
 from analysis.errors import CheckinError
-from analysis.fsutil import append_locked_many, atomic_write_many, file_lock
+from analysis.fsutil import append_locked_many, atomic_write_many, clear_stale_temps, file_lock
 from analysis.provenance import REPO_ROOT, now_iso, stamp
 from analysis.report.checkin_data import Checkin, load_checkin, normalise_regime_value
 from analysis.report.render import md_environment, render
@@ -471,9 +471,6 @@ def adjudicate(checkin_dir: Path, *, claims_file: Path | None = None) -> list[Ve
     day = checkin.day_dir
     doc = {**meta, "verdicts": [v.to_dict() for v in verdicts]}
     verdicts_json = {checkin.path / "verdicts.json": (json.dumps(doc, indent=1, sort_keys=True) + "\n").encode()}
-    if not verdicts:
-        atomic_write_many(verdicts_json)
-        return verdicts
     entry = render(md_environment(), "claims_entry.md.j2", meta=meta, verdicts=verdicts, rule=RULE)
     lines = "".join(json.dumps({**meta, **v.to_dict()}, sort_keys=True) + "\n" for v in verdicts)
     ledger = day / "CLAIMS.md"
@@ -481,6 +478,10 @@ def adjudicate(checkin_dir: Path, *, claims_file: Path | None = None) -> list[Ve
     # receive entries in the same order. Both ledgers and verdicts.json are one update: a
     # full disk leaves all three as they were, so CLAIMS.md and claims.jsonl never disagree.
     with file_lock(day / ".claims.lock"):
+        clear_stale_temps(checkin.path / "verdicts.json")  # its writers all hold this lock
+        if not verdicts:
+            atomic_write_many(verdicts_json)
+            return verdicts
         if not ledger.exists() or ledger.stat().st_size == 0:
             entry = render(md_environment(), "claims_header.md.j2", day=day.name, rule=RULE) + entry
         append_locked_many({ledger: entry, day / "claims.jsonl": lines}, also=verdicts_json)

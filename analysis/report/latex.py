@@ -309,10 +309,14 @@ REPORT_LOCK = ".report.lock"
 
 
 def _clear_stale_compiles(out_dir: Path) -> None:
-    """Remove compile folders a killed report left (called under the folder's lock)."""
+    """Remove compile folders and temp files a killed report left (called under the folder's lock)."""
     for p in out_dir.glob(".compile-*"):
         if p.is_dir() and not p.is_symlink():
             shutil.rmtree(p, ignore_errors=True)
+    for p in out_dir.glob(".*.tmp"):  # every file here is written under this lock
+        with contextlib.suppress(OSError):
+            if p.is_file() and not p.is_symlink():
+                p.unlink()
 
 
 def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:

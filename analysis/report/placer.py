@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from analysis.errors import CheckinError
-from analysis.fsutil import atomic_write_many, file_lock
+from analysis.fsutil import atomic_write_many, clear_stale_temps, file_lock
 from analysis.provenance import REPO_ROOT, sha256_bytes
 from analysis.report.checkin_data import Checkin, load_checkin
 from analysis.report.claims import display_path
@@ -182,6 +182,8 @@ def place(checkin_dir: Path, *, wiki_dir: Path | None = None) -> PlaceResult:
             result.assets.append(asset)
         for target in writes:  # every target checked before the first byte is written
             _inside(root, target, "target")
+        for target in writes:  # under the wiki lock: temp files of a killed placement are stale
+            clear_stale_temps(target)
         changed = {t: d for t, d in writes.items()
                    if not (t.is_file() and not t.is_symlink() and t.read_bytes() == d)}
         # all staged before any is renamed in: a full disk leaves the whole wiki as it was
