@@ -260,3 +260,28 @@ def test_a_ledger_symlinked_outside_is_not_written_through(world: World, capsys)
     assert not [p for p in changed if p.startswith(str(outside))], changed
     assert (outside / "CLAIMS.md").read_bytes() == old
     assert not ledger.is_symlink() and ledger.read_bytes().startswith(old)  # the link was replaced, not followed
+
+
+@pytest.mark.parametrize("attrs", [
+    "id=../x figures=s_min_J metrics=pe_p99",
+    "id=x figures=../../../outside/evil metrics=pe_p99",
+    "id=x figures=/tmp/x metrics=pe_p99",
+    "id=x figures=s_min_J experiment=../../x",
+])
+def test_hostile_wiki_block_attributes_write_nothing_outside(world: World, attrs: str, capsys) -> None:
+    """A page's evidence block naming paths: refused (one line) or ignored, never written to."""
+    page = world.wiki / "hostile.md"
+    page.write_text(f"# hostile\n\n<!-- evidence:begin {attrs} -->\n<!-- evidence:end -->\n")
+    outside = _outside(world)
+    base = world.root.parent
+    before = tree_state(base)
+    rc = cli.main(["place", str(world.new_checkin), "--wiki", str(world.wiki)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc in (0, 1, 2), rc
+    if rc == 2:
+        assert len(err) == 1 and err[0].startswith("checkin place: error: "), err
+        assert changed_paths(before, base) == []
+    roots = [str(world.wiki) + os.sep]
+    assert [p for p in changed_paths(before, base) if not any((p + os.sep).startswith(r) for r in roots)] == []
+    assert sorted(p.name for p in outside.iterdir()) == ["keep.txt"]
+    assert all("/" not in p.name and not p.name.startswith("..") for p in (world.wiki / "assets").iterdir())
