@@ -212,12 +212,14 @@ def main() -> None:
         for k, r in grow.items():
             print(f"| {k} | {r['cold']:.2f} | {r['warm']:.2f} | {r['mcap-ros2']:.2f} | {r['per-run, ours']:.2f} "
                   f"| {r['per-run, mcap-ros2']:.2f} | {r['cold'] / r1['cold']:.2f} | {r['mcap-ros2'] / r['cold']:.1f} |")
+        colds: dict[int, list[float]] = {3: [], 6: [], 9: []}
+        for _ in range(args.repeats):  # interleaved, so the machine's load hits each size alike
+            for k in colds:
+                colds[k].append(_cold(subset(base, f"variants{k}", k), args.jobs))
+        med = {k: statistics.median(v) for k, v in colds.items()}
         print("\n| variants | cold (s) | cold / cold of 9 |\n|---:|---:|---:|")
-        cold9 = r1["cold"]
-        for k in (3, 6, 9):
-            logs = subset(base, f"variants{k}", k)
-            cold = statistics.median(_cold(logs, args.jobs) for _ in range(args.repeats))
-            print(f"| {k} | {cold:.2f} | {cold / cold9:.2f} |", flush=True)
+        for k, cold in med.items():
+            print(f"| {k} | {cold:.2f} | {cold / med[9]:.2f} |", flush=True)
     print(f"\nload average at end {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
