@@ -298,7 +298,8 @@ def append_locked_many(appends: Mapping[str | os.PathLike, str],
     """Append to several ledgers (and write ``also``) as one update: see :func:`atomic_write_many`.
 
     Each ledger is locked (``<path>.lock``, taken in sorted order so two updates cannot
-    deadlock) and keeps its old bytes as a prefix. A full disk leaves every ledger and every
+    deadlock) and keeps its old bytes as a prefix; the files are renamed in the order of
+    ``appends`` then ``also`` (a crash between two renames leaves the earlier ones new). A full disk leaves every ledger and every
     file of ``also`` as it was, so twin ledgers (CLAIMS.md and claims.jsonl) never disagree
     because one of them could not be written.
 
@@ -311,6 +312,7 @@ def append_locked_many(appends: Mapping[str | os.PathLike, str],
         for path in ledgers:
             stack.enter_context(file_lock(path.with_name(path.name + ".lock")))
             clear_stale_temps(path)
-        files: dict[Path, bytes] = {path: _ledger_bytes(path, texts[path]) for path in ledgers}
+        # renamed in the caller's order: a crash between two renames leaves the first ones new
+        files: dict[Path, bytes] = {path: _ledger_bytes(path, text) for path, text in texts.items()}
         files.update({Path(p): data for p, data in (also or {}).items()})
         return atomic_write_many(files)

@@ -43,6 +43,7 @@ import hashlib
 import json
 import math
 import operator
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -482,10 +483,45 @@ def adjudicate(checkin_dir: Path, *, claims_file: Path | None = None) -> list[Ve
         if not verdicts:
             atomic_write_many(verdicts_json)
             return verdicts
+        twin = day / "claims.jsonl"
+        entry = _unrecorded_entries(ledger, twin) + entry
         if not ledger.exists() or ledger.stat().st_size == 0:
             entry = render(md_environment(), "claims_header.md.j2", day=day.name, rule=RULE) + entry
-        append_locked_many({ledger: entry, day / "claims.jsonl": lines}, also=verdicts_json)
+        # claims.jsonl first: it is the journal CLAIMS.md is repaired from (above) when a
+        # crash falls between the two renames
+        append_locked_many({twin: lines, ledger: entry}, also=verdicts_json)
     return verdicts
+
+
+_HEADING_RE = re.compile(r"^## (?P<time>\S+) `(?P<claim>[^`]*)`", re.MULTILINE)
+
+
+def _unrecorded_entries(ledger: Path, twin: Path) -> str:
+    """CLAIMS.md entries for the claims.jsonl records it lacks, rendered from those records.
+
+    A crash after claims.jsonl was renamed in but before CLAIMS.md leaves an adjudication in
+    the journal only; the next adjudication (under the day's lock) writes its entry first.
+    """
+    try:
+        md = ledger.read_text(encoding="utf-8") if ledger.is_file() else ""
+        records = [json.loads(x) for x in twin.read_text(encoding="utf-8").splitlines() if x.strip()] \
+            if twin.is_file() else []
+    except (OSError, ValueError):
+        return ""  # an unreadable ledger is reported when it is written
+    have = {(m["time"], m["claim"]) for m in _HEADING_RE.finditer(md)}
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for rec in records:
+        if isinstance(rec, dict) and (str(rec.get("time")), str(rec.get("claim_id"))) not in have:
+            groups.setdefault(str(rec.get("time")), []).append(rec)
+    out = []
+    for recs in groups.values():
+        meta = {k: recs[0].get(k) for k in ("time", "checkin_id", "experiment", "checkin", "template_sha256",
+                                             "tool_version", "git_commit", "rule")}
+        try:
+            out.append(render(md_environment(), "claims_entry.md.j2", meta=meta, verdicts=recs, rule=RULE))
+        except (CheckinError, TypeError, ValueError, AttributeError):
+            continue  # a record this version cannot render stays in claims.jsonl only
+    return "".join(out)
 
 
 def main(args: argparse.Namespace) -> int:

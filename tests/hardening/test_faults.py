@@ -21,6 +21,7 @@ import errno
 import json
 import os
 import random
+import re
 import resource
 import signal
 import subprocess
@@ -107,7 +108,16 @@ def _after_report(w: World) -> None:
     assert not list(rep.parent.glob(".compile-*")), "compile folders left after a complete re-run"
 
 
+def ledger_keys(w: World) -> tuple[list, list]:
+    """(time, claim id) of every CLAIMS.md entry and of every claims.jsonl record, in order."""
+    md = re.findall(r"(?m)^## (\S+) `([^`]*)`", (w.day / "CLAIMS.md").read_text())
+    jsonl = [(e["time"], e["claim_id"]) for e in map(json.loads, (w.day / "claims.jsonl").read_text().splitlines())]
+    return md, jsonl
+
+
 def _after_adjudicate(w: World) -> None:
+    md, jsonl = ledger_keys(w)
+    assert md == jsonl, "CLAIMS.md and claims.jsonl do not hold the same adjudications in the same order"
     entries = [json.loads(x) for x in (w.day / "claims.jsonl").read_text().splitlines()]
     mine = [e for e in entries if e["checkin_id"] == json.loads((w.checkin / "manifest.json").read_text())["checkin_id"]]
     assert len(mine) >= 2 * 3, "the re-run's adjudication is not in claims.jsonl"
@@ -227,6 +237,17 @@ def at_every_rename(trace: list[str]) -> list[int]:
 def test_sigkill_on_every_rename(world: World, world_proto, stage: str, tmp_path: Path) -> None:
     ks = boundary_campaign(world, world_proto[1], STAGES[stage], tmp_path, at_every_rename)
     assert ks, f"{stage}: no rename in its trace"
+
+
+def test_adjudication_killed_between_its_ledgers_is_repaired(world: World, world_proto, tmp_path: Path) -> None:
+    """Killed right after claims.jsonl is renamed in (before CLAIMS.md): the re-run writes the
+    lost CLAIMS.md entry from the journal first, so both ledgers hold the same adjudications."""
+    md0, jsonl0 = ledger_keys(world)
+    assert md0 == jsonl0 and md0
+    ks = boundary_campaign(world, world_proto[1], STAGES["adjudicate"], tmp_path, lambda trace: renames(trace)[:1])
+    assert len(ks) == 1
+    md, jsonl = ledger_keys(world)
+    assert md == jsonl and len(md) == len(md0) + 2 * 3  # the killed run's three claims and the re-run's
 
 
 def test_checkin_swap_never_leaves_the_folder_missing(world: World, world_proto, tmp_path: Path) -> None:

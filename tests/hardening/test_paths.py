@@ -186,8 +186,9 @@ def test_output_root_through_a_symlink_writes_only_behind_it(world: World, capsy
 
 
 def _outside(world: World) -> Path:
-    out = world.root.parent / "outside"
-    out.mkdir(exist_ok=True)
+    out = world.root.parent / "outside"  # beside the world, so restores do not reset it: start empty
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir()
     (out / "keep.txt").write_text("outside the outputs\n")
     return out
 
