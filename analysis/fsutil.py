@@ -7,6 +7,7 @@
 - :func:`atomic_write_many`: several files, all staged and synced before any is renamed in,
   so a full disk changes none of them; :func:`append_locked_many` for twin ledgers.
 - :func:`confined`: a target resolved through symlinks must stay inside its root.
+- :func:`clear_stale_temps`: under a lock, remove the temp files a killed writer left.
 - :func:`file_lock`: an advisory ``flock`` on a side file, for outputs shared by processes.
 - :func:`append_locked`: append-only ledgers (CLAIMS.md, claims.jsonl) under the lock; the
   whole ledger is rewritten atomically with the old bytes kept as a prefix, so a crash
