@@ -549,3 +549,15 @@ def test_each_stage_clears_what_a_killed_run_of_it_left(world: World) -> None:
         left = [p for p in planted[stage] if p.exists()]
         assert left == [], f"{stage} left {left}"
     assert faultkit.hidden_leftovers(world.root) == []
+
+
+def test_two_reports_of_one_checkin_at_once(world: World) -> None:
+    """The report folder's lock serializes them: both succeed, the .tex and the PDF are whole,
+    nothing of either compile is left behind."""
+    (rep_dir,) = world.checkin.parent.glob("reports/run_*")
+    p1, p2 = _start(world, ["report", str(world.checkin)]), _start(world, ["report", str(world.checkin)])
+    o1, o2 = _finish(p1), _finish(p2)
+    assert (o1.rc, o2.rc) == (0, 0), o1.stderr + o2.stderr
+    assert faultkit.pdf_complete((rep_dir / "report.pdf").read_bytes())
+    assert (rep_dir / "report.tex").read_text().rstrip().endswith("\\end{document}")
+    assert faultkit.hidden_leftovers(world.root) == []
