@@ -23,6 +23,7 @@ import os
 import random
 import re
 import resource
+import shutil
 import signal
 import subprocess
 from collections.abc import Callable
@@ -561,3 +562,19 @@ def test_two_reports_of_one_checkin_at_once(world: World) -> None:
     assert faultkit.pdf_complete((rep_dir / "report.pdf").read_bytes())
     assert (rep_dir / "report.tex").read_text().rstrip().endswith("\\end{document}")
     assert faultkit.hidden_leftovers(world.root) == []
+
+
+def test_leftovers_are_not_mistaken_for_outputs(world: World) -> None:
+    """A killed check-in's staging folder (holding a newer, complete-looking manifest), temp
+    files beside wiki pages and assets: the wiki check, which looks for the newest check-in of
+    the experiment itself, still reads only the real folders and reports nothing."""
+    # the old night's check-in is the newest finished one, and the wiki is placed from it
+    assert world.cli("wiki-check", "--wiki", str(world.wiki)).rc == 0
+    staging = world.new_checkin.parent / ".checkin_AM0300.k1ll3d"
+    shutil.copytree(world.checkin, staging)
+    manifest = json.loads((staging / "manifest.json").read_text())
+    (staging / "manifest.json").write_text(json.dumps({**manifest, "finished": "2099-01-01T00:00:00+00:00"}))
+    (world.wiki / "assets" / ".demo_inspection--s_min_J.png.k1ll3d.tmp").write_bytes(b"\x89PNG half")
+    (world.wiki / ".witnesses.md.k1ll3d.tmp").write_text("<!-- evidence:begin id=half -->\n")
+    out = world.cli("wiki-check", "--wiki", str(world.wiki))
+    assert out.rc == 0 and "OK" in out.stdout, out.stdout + out.stderr
