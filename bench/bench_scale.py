@@ -117,8 +117,12 @@ def checkin_once(logs: Path, **kw: Any) -> tuple[float, float, int]:
 
 
 def part_dask(mc: Path, repeats: int) -> None:
+    import warnings
+
     from dask.distributed import LocalCluster
 
+    logging.getLogger("distributed").setLevel(logging.ERROR)  # no INFO lines when the clusters close
+    warnings.filterwarnings("ignore", message="Port 8787 is already in use")
     n = len(find_logs(mc, "*.mcap"))
     print(f"\n## dask: Monte-Carlo campaign {mc.name}, {n} runs, cache off, medians of {repeats}", flush=True)
     clusters = {}
