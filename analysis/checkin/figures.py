@@ -9,17 +9,29 @@ same data (no timestamps in the PDF), so re-placing unchanged figures changes no
 from __future__ import annotations
 
 import io
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")  # headless, always
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from analysis.fsutil import atomic_write_bytes
 
-from analysis.fsutil import atomic_write_bytes  # noqa: E402
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+
+def _pyplot():
+    """matplotlib, headless, imported only when something is drawn (per-run workers that only
+    thin traces with :func:`decimate` never load it)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 #: Okabe & Ito (2008), without black, which marks the incumbent.
 OKABE_ITO = ("#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#F0E442", "#999999")
@@ -73,29 +85,52 @@ def assign_styles(variants: Sequence[str], incumbent: str, regimes: dict[str, st
 
 
 def decimate(t: np.ndarray, y: np.ndarray, max_points: int = 4000) -> tuple[np.ndarray, np.ndarray]:
-    """Keep each bucket's min and max so spikes (a singular-value collapse) survive thinning."""
+    """Thin a trace for drawing, keeping each bucket's min and max so spikes (a singular-value
+    collapse) survive.
+
+    Each of ``max_points // 2`` equal buckets keeps its first minimum and first maximum of the
+    finite values, in time order (or its first sample when none is finite). Vectorized: the
+    extremes from one ``reduceat``, their first positions from one ``searchsorted`` (a loop per
+    bucket cost more than the rest of a run's work on long missions).
+
+    Args:
+        t: sample times (n,).
+        y: values (n,).
+        max_points: at most this many samples are kept (two per bucket).
+
+    Returns:
+        ``(t[idx], y[idx])`` for the kept indices ``idx``.
+    """
     n = len(t)
-    if n <= max_points:
+    if n <= max_points or max_points < 2:
         return t, y
-    buckets = max_points // 2
-    edges = np.linspace(0, n, buckets + 1).astype(np.int64)
-    keep = []
+    edges = np.linspace(0, n, max_points // 2 + 1).astype(np.int64)
+    starts, ends = edges[:-1], edges[1:]
+    starts, ends = starts[ends > starts], ends[ends > starts]
     yy = np.where(np.isfinite(y), y, np.nan)
-    for a, b in zip(edges[:-1], edges[1:]):
-        seg = yy[a:b]
-        if b <= a:
-            continue
-        if np.all(np.isnan(seg)):
-            keep.append(a)
-            continue
-        lo, hi = a + int(np.nanargmin(seg)), a + int(np.nanargmax(seg))
-        keep.extend(sorted({lo, hi}))
-    idx = np.asarray(keep, dtype=np.int64)
+
+    def first_at(extreme: np.ndarray) -> np.ndarray:
+        hit = np.flatnonzero(yy == np.repeat(extreme, ends - starts))  # NaN never equals
+        k = np.minimum(np.searchsorted(hit, starts), max(len(hit) - 1, 0))
+        return hit[k] if len(hit) else starts
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN buckets
+        lo_v, hi_v = np.fmin.reduceat(yy, starts), np.fmax.reduceat(yy, starts)
+    finite = ~np.isnan(lo_v)
+    lo, hi = first_at(lo_v), first_at(hi_v)
+    first = np.where(finite, np.minimum(lo, hi), starts)
+    second = np.where(finite & (lo != hi), np.maximum(lo, hi), -1)
+    idx = np.column_stack([first, second]).ravel()
+    idx = idx[idx >= 0]
     return t[idx], y[idx]
 
 
-def _overlay(req: FigureRequest, styles: dict[str, Style]) -> plt.Figure:
-    fig, ax = plt.subplots(figsize=(7.5, 3.6), dpi=120)
+def _overlay(req: FigureRequest, styles: dict[str, Style]) -> Figure:
+    # Fixed geometry and a legend outside the axes at a fixed place: matplotlib's "best" legend
+    # search and tight_layout were ~80 % of the drawing time, and nothing hides the traces.
+    fig = _pyplot().figure(figsize=(9.0, 3.6), dpi=120)
+    ax = fig.add_axes((0.08, 0.14, 0.66, 0.74))
     for t0, t1 in req.shade:
         ax.axvspan(t0, t1, color="#cccccc", alpha=0.35, lw=0, zorder=0,
                    label=req.shade_label if (t0, t1) == req.shade[0] else None)
@@ -115,13 +150,12 @@ def _overlay(req: FigureRequest, styles: dict[str, Style]) -> plt.Figure:
     ax.set_ylabel(req.ylabel)
     ax.set_title(req.title, fontsize=10)
     ax.grid(True, which="major", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2, loc="best", framealpha=0.85)
-    fig.tight_layout()
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, frameon=False)
     return fig
 
 
 #: figure kind -> function(request, styles) -> matplotlib Figure
-FIGURE_KINDS: dict[str, Callable[[FigureRequest, dict[str, Style]], plt.Figure]] = {"overlay": _overlay}
+FIGURE_KINDS: dict[str, Callable[[FigureRequest, dict[str, Style]], Figure]] = {"overlay": _overlay}
 
 
 def render(req: FigureRequest, styles: dict[str, Style], out_dir: Path) -> tuple[Path, Path]:
@@ -134,5 +168,5 @@ def render(req: FigureRequest, styles: dict[str, Style], out_dir: Path) -> tuple
             fig.savefig(buf, format=ext, metadata=meta)
             paths.append(atomic_write_bytes(out_dir / f"{req.name}.{ext}", buf.getvalue()))
     finally:
-        plt.close(fig)
+        _pyplot().close(fig)
     return paths[0], paths[1]

@@ -454,7 +454,7 @@ def _write_tables(folder: Path, records: list[dict[str, Any]]) -> None:
 
 
 #: Bump when the figures drawn from the same results change: it keys the figure cache.
-FIGURES_VERSION = "1"
+FIGURES_VERSION = "2"
 
 
 def _figures_key(template: Any, results: list[dict[str, Any]], keys: dict[str, str]) -> str:

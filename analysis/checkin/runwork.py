@@ -205,8 +205,10 @@ def process_run(log_path: str, template_path: str, cache_dir: str | None | bool 
         except CheckinError as err:
             run["reasons"].append(f"witness check skipped: {err}")
 
+    from analysis.checkin.figures import decimate
+
     for fname, fig in template.figures.items():
-        t, y = decimate_minmax(signals.t_s, np.asarray(signals.values[fig.signal], dtype=float))
+        t, y = decimate(signals.t_s, np.asarray(signals.values[fig.signal], dtype=float))
         out["series"][fname] = {"t_s": t.tolist(), "y": y.tolist()}
         if fig.shade and not isinstance(masks.get(fig.shade), CheckinError):
             out["spans"][fig.shade] = _spans(signals.t_s, masks[fig.shade])
@@ -240,50 +242,6 @@ def failed_result(log_path: str, template: Any, reason: str) -> dict[str, Any]:
                            "status": "failed", "reasons": [reason], "damage": [], "witness_check": None, "samples": 0}
     records = [_record(run, m, None, m.unit, 0, 0, f"run failed: {reason}") for m in template.metrics.values()]
     return {"run": run, "records": records, "series": {}, "spans": {}}
-
-
-def decimate_minmax(t: np.ndarray, y: np.ndarray, max_points: int = 4000) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`analysis.checkin.figures.decimate` without its Python loop over buckets.
-
-    Same samples kept, in the same order: each bucket's first minimum and first maximum of the
-    finite values (or the bucket's first sample when none is finite). The loop cost ~0.15 s a
-    figure trace on a 120 s run (2000 buckets x a few numpy calls), more than the rest of the
-    run's work; here each bucket's extremes come from one ``reduceat`` and their first positions
-    from one ``searchsorted``. Anything but a 1-D trace goes to the original.
-
-    Args:
-        t: sample times (n,).
-        y: values (n,).
-        max_points: at most this many samples are kept (two per bucket).
-
-    Returns:
-        ``(t[idx], y[idx])`` for the kept indices ``idx``.
-    """
-    from analysis.checkin.figures import decimate
-
-    n = len(t)
-    if n <= max_points or y.ndim != 1 or len(y) != n or max_points < 2:
-        return decimate(t, y, max_points)
-    edges = np.linspace(0, n, max_points // 2 + 1).astype(np.int64)
-    starts, ends = edges[:-1], edges[1:]
-    starts, ends = starts[ends > starts], ends[ends > starts]
-    yy = np.where(np.isfinite(y), y, np.nan)
-
-    def first_at(extreme: np.ndarray) -> np.ndarray:
-        hit = np.flatnonzero(yy == np.repeat(extreme, ends - starts))  # NaN never equals
-        k = np.minimum(np.searchsorted(hit, starts), max(len(hit) - 1, 0))
-        return hit[k] if len(hit) else starts
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN buckets
-        lo_v, hi_v = np.fmin.reduceat(yy, starts), np.fmax.reduceat(yy, starts)
-    finite = ~np.isnan(lo_v)
-    lo, hi = first_at(lo_v), first_at(hi_v)
-    first = np.where(finite, np.minimum(lo, hi), starts)
-    second = np.where(finite & (lo != hi), np.maximum(lo, hi), -1)
-    idx = np.column_stack([first, second]).ravel()
-    idx = idx[idx >= 0]
-    return t[idx], y[idx]
 
 
 def _damage_dict(d: Any) -> dict[str, Any]:
