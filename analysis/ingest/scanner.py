@@ -27,7 +27,15 @@ file without a footer, and no reader we know continues past a bad chunk):
      header survived). Every complete chunk before it is kept.
    - A record with an impossible opcode or length is skipped by *resynchronising*: the bytes
      after it are searched for the next Chunk record whose header is self-consistent
-     (lengths add up, compression known); damage kind ``corrupt``.
+     (lengths add up, compression known); damage kind ``corrupt``. A Chunk record whose own
+     header does not add up, or any record whose body does not parse (or has a user opcode,
+     or belongs in the summary),
+     is skipped the same way when a good chunk starts before the end its (then untrusted)
+     record length declares.
+   - A record other than Chunk, Metadata, Attachment, DataEnd or Footer right after a
+     chunk's MessageIndex records (or a Chunk record that does not parse) may be a damaged
+     index that happens to parse as something else: the chunk is then parsed rather than
+     indexed from them.
    - A chunk that does not decompress, fails its CRC or whose inner records do not parse is
      skipped (kind ``chunk``) with its channels, time range and count taken from the
      MessageIndex records that follow it (or the summary's ChunkIndex); other chunks go on.
@@ -63,6 +71,12 @@ _FOOTER_LEN = 1 + 8 + 20
 _REC = struct.Struct("<BQ")
 _MSG_HDR = 31  # opcode 1 + length 8 + channel 2 + sequence 4 + log_time 8 + publish_time 8
 _KNOWN_COMPRESSION = ("", "zstd", "lz4")
+#: Records that may follow a chunk's MessageIndex records in a well-formed file; anything else
+#: there (a Schema, a Message, a user opcode) may be a damaged index: the chunk is parsed.
+_AFTER_INDEXES = frozenset({Opcode.CHUNK, Opcode.METADATA, Opcode.ATTACHMENT, Opcode.DATA_END, Opcode.FOOTER})
+#: Records of the summary section: one in the data section is out of place (damage, likely).
+_SUMMARY_ONLY = frozenset({Opcode.CHUNK_INDEX, Opcode.ATTACHMENT_INDEX, Opcode.STATISTICS, Opcode.METADATA_INDEX,
+                           Opcode.SUMMARY_OFFSET})
 _HDR_DT = np.dtype({"names": ["op", "length", "channel", "log_time"], "formats": ["u1", "<u8", "<u2", "<u8"],
                     "offsets": [0, 1, 9, 15], "itemsize": _MSG_HDR})
 
@@ -155,7 +169,8 @@ def _parse(cls: Any, body: bytes) -> Any:
     stream = ReadDataStream(io.BytesIO(body))
     try:
         rec = cls.read(stream)
-    except (EndOfFile, struct.error, UnicodeDecodeError, ValueError) as err:
+    except (EndOfFile, struct.error, UnicodeDecodeError, ValueError, OverflowError, MemoryError) as err:
+        # (a flipped length field: OverflowError past 2**63, MemoryError below it)
         raise _Bad(f"{cls.__name__} record does not parse ({err or type(err).__name__})") from err
     if stream.count > len(body):
         raise _Bad(f"{cls.__name__} record is shorter than its fields")
@@ -353,15 +368,15 @@ def _read_summary(fh: _File, scan: Scan) -> bool:
             return False
     try:
         ok = _parse_summary(fh, scan, summary, s_start)
-        if not ok:
+        if not ok and not s_crc:
             scan.schemas.clear()
             scan.channels.clear()
-            scan.chunks.clear()
         return ok
     except _Bad as err:
         scan.damage.append(Damage("summary", s_start, f"summary section unusable ({err}); reading the file record by record"))
-        scan.schemas.clear()
-        scan.channels.clear()
+        if not s_crc:  # a summary that passed its CRC still defines the schemas and channels
+            scan.schemas.clear()  # (the linear scan needs them when the first chunk is lost)
+            scan.channels.clear()
         scan.chunks.clear()
         scan.metadata.clear()
         scan.attachments.clear()
@@ -595,12 +610,14 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
             ))
             pos = nxt
             continue
-        if op != Opcode.MESSAGE_INDEX:
-            settle()
+        suspect = False
+        if op not in (Opcode.MESSAGE_INDEX, Opcode.CHUNK):  # (a chunk settles the previous one below)
+            settle(interrupted=op not in _AFTER_INDEXES)
         if op != Opcode.MESSAGE:
             flush_loose()
         if op == Opcode.CHUNK:
             body = fh.read(pos + 9, min(length, 9 + 40 + 64))
+            start = endt = None
             try:
                 start, endt, usize, crc, clen = struct.unpack_from("<QQQII", body, 0)
                 if clen > 64:
@@ -613,9 +630,17 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
                 if comp not in _KNOWN_COMPRESSION:
                     raise _Bad(f"unknown compression {comp!r}")
                 ref = ChunkRef(pos, 9 + length, comp, usize, crc, start, endt, pos + 9 + doff, dlen)
+                settle()
                 pending = _Pending(ref, None)
             except (struct.error, UnicodeDecodeError, _Bad) as err:
-                pending = _Pending(None, Damage("chunk", pos, f"chunk at byte {pos}: header does not parse ({err}); skipped"))
+                settle(interrupted=True)  # maybe a damaged MessageIndex of the previous chunk
+                times = {"first_ns": start, "last_ns": endt} if start is not None and start <= endt else {}
+                pending = _Pending(None, Damage("chunk", pos, f"chunk at byte {pos}: header does not parse ({err}); skipped", **times))
+                nxt = _resync(fh, pos + 1)
+                if nxt is not None and nxt < end:  # its record length is not to be trusted either:
+                    settle()                       # it would skip the good chunk found inside it
+                    pos = nxt
+                    continue
         elif op == Opcode.MESSAGE_INDEX:
             if pending is not None:
                 try:
@@ -625,6 +650,7 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
                 except _Bad:
                     pending.index.clear()  # an unreadable index: parse the chunk instead
                     pending.index[-1] = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+                    suspect = True
         elif op == Opcode.MESSAGE:
             loose.append((pos, 9 + length))
         elif op in (Opcode.SCHEMA, Opcode.CHANNEL):
@@ -632,6 +658,7 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
                 _learn(scan, op, fh.read(pos + 9, length))
             except _Bad as err:
                 scan.damage.append(Damage("corrupt", pos, f"record at byte {pos}: {err}; skipped"))
+                suspect = True
         elif op == Opcode.HEADER:
             try:
                 h = _parse(mr.Header, fh.read(pos + 9, length))
@@ -644,10 +671,26 @@ def _linear_scan(fh: _File, scan: Scan) -> None:
                 scan.metadata[m.name] = dict(m.metadata)
             except _Bad as err:
                 scan.damage.append(Damage("corrupt", pos, f"metadata record at byte {pos}: {err}; skipped"))
+                suspect = True
         elif op == Opcode.ATTACHMENT:
             _add_attachment(scan, pos, fh.read(pos + 9, length))
         elif op in (Opcode.DATA_END, Opcode.FOOTER):
-            break
+            nxt = _resync(fh, min(end, fh.size))
+            if nxt is None:
+                break
+            settle(interrupted=True)  # a flipped opcode, not the end: chunks follow it
+            scan.damage.append(Damage("corrupt", pos, f"record at byte {pos} reads as {'DataEnd' if op == Opcode.DATA_END else 'Footer'}"
+                                      f" but a chunk follows at byte {nxt}; read on from there"))
+            pos = nxt
+            continue
+        if suspect or op >= 0x80 or op in _SUMMARY_ONLY:  # unparsable, unknown or out of place: maybe a bad length
+            nxt = _resync(fh, pos + 1)
+            if nxt is not None and nxt < end:  # it would skip a good chunk: its length is damaged too
+                settle(interrupted=True)
+                scan.damage.append(Damage("corrupt", pos, f"record at byte {pos} (opcode {op:#x}) declares "
+                                          f"{length} bytes, past the chunk at byte {nxt}; skipped to that chunk"))
+                pos = nxt
+                continue
         pos = end
     settle(interrupted=pos >= fh.size)  # the file ran out (no DataEnd/Footer) right after a chunk
     flush_loose()
@@ -717,9 +760,7 @@ def scan(path: str | os.PathLike) -> Scan:
         except _Bad:
             pass
         result.used_summary = _read_summary(fh, result)
-        if not result.used_summary:
-            result.schemas.clear()
-            result.channels.clear()
+        if not result.used_summary:  # (schemas and channels of a CRC-checked summary are kept)
             result.chunks.clear()
             result.metadata.clear()
             result.attachments.clear()
