@@ -68,8 +68,8 @@ def rewrite(src: Path, dst: Path, *, chunk_size: int = CHUNK,
         schema_text: replacement schema data, by schema name.
         topic_names: renamed topics (old -> new).
         stable: replace the run metadata's ``tool_version`` and ``git_commit`` (which change
-            with every commit and dirty tree) by fixed values, so a seed names the same
-            damaged bytes on every machine.
+            with every commit and dirty tree) and the diagnostics' wall-clock step timings by
+            fixed values, so a seed names the same damaged bytes on every run and machine.
         meta_update: entries replaced in the metadata records (e.g. ``variant``, ``run_id``).
     """
     with open(src, "rb") as fh:
@@ -82,6 +82,9 @@ def rewrite(src: Path, dst: Path, *, chunk_size: int = CHUNK,
         meta = [(name, {**md, **{k: "fixed" for k in ("tool_version", "git_commit") if k in md}}) for name, md in meta]
     meta = [(name, {**md, **(meta_update or {})}) for name, md in meta]
     topics = {cid: ch.topic for cid, ch in summary.channels.items()}
+    if stable:
+        timed = {cid for cid, ch in summary.channels.items() if ch.message_encoding == "json"}
+        msgs = [(cid, t, pt, _untimed(data) if cid in timed else data) for cid, t, pt, data in msgs]
     if messages is not None:
         msgs = list(messages(msgs, topics))
     with open(dst, "wb") as out:
@@ -102,6 +105,12 @@ def rewrite(src: Path, dst: Path, *, chunk_size: int = CHUNK,
             w.add_attachment(create_time=ct, log_time=lt, name=name, media_type=media, data=data)
         w.finish()
     return dst
+
+
+def _untimed(data: bytes) -> bytes:
+    """A JSON message with its ``*_ms`` timings zeroed (they are wall-clock, not simulated)."""
+    rec = json.loads(data)
+    return json.dumps({k: (0.0 if k.endswith("_ms") else v) for k, v in rec.items()}).encode()
 
 
 @dataclass
