@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+from benchutil import median_time  # noqa: E402
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
@@ -26,13 +27,6 @@ DATA = HERE / "data"
 FLAT, MULTI = DATA / "flat_1m.mcap", DATA / "multi.mcap"
 
 
-def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def floor(path: Path) -> float:

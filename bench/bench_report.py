@@ -27,13 +27,13 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from collections.abc import Callable
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from benchutil import median_time as median_s  # noqa: E402
 from analysis.report.checkin_data import load_checkin  # noqa: E402
 from analysis.report.claims import adjudicate, bootstrap_ci, evaluate  # noqa: E402
 from analysis.report.latex import write_report  # noqa: E402
@@ -43,13 +43,6 @@ from analysis.report.wiki_check import check_wiki  # noqa: E402
 CHECKIN = ROOT / "bench" / "out" / "report"
 
 
-def median_s(fn: Callable[[], object], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def python_bootstrap(cand: list[float], inc: list[float], resamples: int, confidence: float) -> tuple[float, float]:

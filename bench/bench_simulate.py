@@ -26,6 +26,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from benchutil import median_time  # noqa: E402
 from mcap_ros2.writer import Writer as Ros2Writer  # noqa: E402
 
 from analysis.demo import cdr  # noqa: E402
@@ -68,13 +69,6 @@ def ours_fixed_topics(result) -> int:
     return sum(len(cdr.encode_batch(TOPICS[t], c, result.n)) for t, c in topic_columns(result).items())
 
 
-def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
 
 
 def main() -> int:
