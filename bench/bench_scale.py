@@ -247,7 +247,7 @@ def part_memory(quick: bool) -> None:
         print(f"| {k}x | {r['runs']} | {r['log_bytes'] / mib**2:.0f} | {r['worker_peak_kb'] / mib:.0f} | "
               f"{r['worker_before_kb'] / mib:.0f} | {r['parent_peak_kb'] / mib:.0f} | "
               f"{r['log_bytes'] / 1024 / r['worker_peak_kb']:.1f} | {r['seconds']:.1f} |", flush=True)
-    print(f"\n## memory (b): one run (incumbent) grows in mission length, jobs=1 (the run in this process)", flush=True)
+    print("\n## memory (b): one run (incumbent) grows in mission length, jobs=1 (the run in this process)", flush=True)
     print("| mission | samples | log (MiB) | peak during the run (MiB) | RSS before (MiB) | peak - before (MiB) "
           "|\n|---|---:|---:|---:|---:|---:|")
     for k in ((1, 2) if quick else (1, 2, 4, 8, 16)):

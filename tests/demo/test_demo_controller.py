@@ -41,6 +41,9 @@ def test_references_are_continuous_and_velocities_are_their_derivatives(params):
         p = np.array([f(t)[0] for t in ts])
         v = np.array([f(t)[1] for t in ts])
         assert np.max(np.linalg.norm(np.diff(p, axis=0), axis=1)) < 0.01   # no jumps at phase changes
+        # over the whole pass, integrating the velocity reference gives back the position reference
+        travelled = np.cumsum((v[1:] + v[:-1]) / 2 * np.diff(ts)[:, None], axis=0)
+        np.testing.assert_allclose(p[1:] - p[0], travelled, atol=2e-3)
         for t in (0.3 * m.duration, m.t_operational + 1.0, m.t_retreat + 1.0, 0.95 * m.duration):
             fd = (f(t + h)[0] - f(t - h)[0]) / (2 * h)
             np.testing.assert_allclose(f(t)[1], fd, atol=1e-6)

@@ -35,7 +35,7 @@ from mcap.records import Chunk, Message
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
-from analysis.checkin.orchestrator import DEMO_TEMPLATE, run_checkin, summary_table
+from analysis.checkin.orchestrator import DEMO_TEMPLATE
 from analysis.checkin.runwork import process_run
 from analysis.checkin.template import load_template
 from analysis.demo.campaign import DEFAULT_CAMPAIGN, simulate_campaign

@@ -19,7 +19,6 @@ from pathlib import Path
 
 import pytest
 
-import faultkit
 from hardening_world import DATE, DAY, World, demo_template
 from analysis import cli
 from analysis.report.checkin_data import load_checkin
