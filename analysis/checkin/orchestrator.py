@@ -119,6 +119,16 @@ def _result_key(log_sha: str, template_sha: str) -> str:
     return sha256_bytes(f"{log_sha}|{template_sha}|{__version__}|{WORK_VERSION}".encode())[:40]
 
 
+def log_sha256(path: Path, cache: Path | None) -> str:
+    """A log's full sha256 through the ingest cache's fast-key map (size, mtime, edges), so the
+    workers' ``Log.sha256`` and a warm check-in do not read every log through again."""
+    if cache is None:
+        return sha256_file(path)
+    from analysis.ingest.cache import ColumnCache
+
+    return ColumnCache(cache).content_sha256(path)
+
+
 def _cache_get(cache_dir: Path | None, key: str) -> dict[str, Any] | None:
     if cache_dir is None:
         return None
@@ -294,7 +304,7 @@ def run_checkin(
     todo: list[Path] = []
     keys: dict[str, str] = {}
     for p in paths:
-        key = _result_key(sha256_file(p), template.sha256 + decoder)
+        key = _result_key(log_sha256(p, cache), template.sha256 + decoder)
         keys[str(p)] = key
         hit = _cache_get(cache, key)
         if hit is not None:
