@@ -21,7 +21,7 @@ import os
 import shutil
 import sys
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from concurrent.futures import CancelledError, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
@@ -148,9 +148,6 @@ def _cache_put(cache_dir: Path | None, key: str, result: dict[str, Any]) -> None
 
 
 # --- fan-out --------------------------------------------------------------------------
-
-Work = Callable[[str, str, Any], dict[str, Any]]
-
 
 def _fan_out(paths: list[Path], template_path: Path, cache_arg: Any, *, jobs: int, scheduler: str | None,
              progress: bool, decoder: str = "native") -> Iterator[dict[str, Any]]:
@@ -303,8 +300,10 @@ def run_checkin(
     results: list[dict[str, Any]] = []
     todo: list[Path] = []
     keys: dict[str, str] = {}
+    shas: dict[str, str] = {}
     for p in paths:
-        key = _result_key(log_sha256(p, cache), template.sha256 + decoder)
+        shas[str(p)] = log_sha256(p, cache)
+        key = _result_key(shas[str(p)], template.sha256 + decoder)
         keys[str(p)] = key
         hit = _cache_get(cache, key)
         if hit is not None:
@@ -351,7 +350,7 @@ def run_checkin(
                 "incumbent": template.runs.incumbent,
                 "template": {"path": str(template.path), "sha256": template.sha256},
                 "claims_file": claims_entry,
-                "logs": [{"path": r["log"], "sha256": r["sha256"] or _safe_sha(r["log"]), "run": r["run"],
+                "logs": [{"path": r["log"], "sha256": r["sha256"] or shas.get(r["log"]), "run": r["run"],
                           "variant": r["variant"], "status": r["status"]} for r in runs],
                 "figures": figures,
                 "summary_metrics": list(template.summary),
@@ -396,13 +395,6 @@ def _dedupe_run_ids(results: list[dict[str, Any]]) -> None:
             for rec in r["records"]:
                 rec["run"] = new
         seen[rid] = 1
-
-
-def _safe_sha(path: str) -> str | None:
-    try:
-        return sha256_file(path)
-    except OSError:
-        return None
 
 
 def _json_default(o: Any) -> Any:
