@@ -5,8 +5,15 @@ import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+# CI draws the same hypothesis examples on every run (a failure there is reproducible, not a
+# coin toss); locally each run explores new ones.
+settings.register_profile("ci", derandomize=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 REPO = Path(__file__).resolve().parent.parent
 #: Real MCAP files written by other projects (libmcap C++, the Go writer): ../shared/testdata

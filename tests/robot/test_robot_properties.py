@@ -4,7 +4,7 @@ from __future__ import annotations
 import pickle
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from analysis.robot import (
@@ -35,12 +35,16 @@ def _matrix(s: np.ndarray, seed: int) -> np.ndarray:
 
 @settings(max_examples=60, deadline=None)
 @given(s=spectra, seed=seeds, lam=st.floats(1e-4, 1.0))
+@example(s=np.array([10.0, 1e-9, 1e-9, 1e-9, 1e-9, 1e-9]), seed=0, lam=1e-4)  # cond 1e10: J's own rounding shows
 def test_tikhonov_gain_is_bounded_by_one_over_two_lambda(s: np.ndarray, seed: int, lam: float) -> None:
     # s / (s^2 + lam^2) <= 1 / (2 lam) for every s: the damped inverse cannot blow up
     J = _matrix(s, seed)
     gain = np.linalg.norm(tikhonov_pinv(J, lam), 2)
     assert gain <= 1.0 / (2.0 * lam) * (1 + 1e-9)
-    assert abs(gain - np.max(s / (s * s + lam * lam))) <= 1e-8 * gain  # the largest filter factor
+    # the largest filter factor, up to the rounding of J itself: forming U S V^T moves each
+    # singular value by ~eps * s_max, which moves s / (s^2 + lam^2) by at most that / lam^2
+    rounding = 64 * np.finfo(float).eps * s.max() / lam**2
+    assert abs(gain - np.max(s / (s * s + lam * lam))) <= 1e-8 * gain + rounding
 
 
 @settings(max_examples=60, deadline=None)
