@@ -172,8 +172,13 @@ def test_a_killed_local_worker_is_a_one_line_error_and_finished_runs_stay_cached
     done = int(re.search(r"(\d+) of 12", str(info.value)).group(1))
     assert len(list((cache / "results").glob("*.json"))) == done  # what finished is cached
 
+    # once the lethal log is mended, a rerun does only the runs that had not finished. (Not rerun
+    # with the lethal log still in place: when it is the only run left, it runs in this process.)
+    monkeypatch.undo()
+    capsys.readouterr()
     code = cli_main(["run", "--logs", str(mc_logs), "--out", str(tmp_path / "c2"), "--cache", str(cache), "--jobs", "2"])
     err = capsys.readouterr().err
-    assert code == 2 and "Traceback" not in err
-    assert [line for line in err.splitlines() if "error" in line][0].startswith("checkin run: error: a local worker")
-    assert len(list((cache / "results").glob("*.json"))) >= done  # the rerun kept (and added to) the cache
+    assert code == 0 and "Traceback" not in err
+    if done:
+        assert f"{done} of 12 runs unchanged since a cached check-in" in err
+    assert len(list((cache / "results").glob("*.json"))) == 12
