@@ -76,11 +76,11 @@ def subset(base: Path, name: str, k: int) -> Path:
     return sub
 
 
-def subset_runs(base: Path, name: str, k: int) -> Path:
-    """A folder of hard links to the first ``k`` logs of ``base`` (sorted by name)."""
+def subset_runs(base: Path, name: str, seed: int = 0) -> Path:
+    """A folder of hard links to one seed's log of every variant of ``base`` (``*_s<seed>.mcap``)."""
     sub = DATA / name
     sub.mkdir(parents=True, exist_ok=True)
-    for p in find_logs(base, "*.mcap").logs[:k]:
+    for p in find_logs(base, f"*_s{seed}.mcap").logs:
         if not (sub / p.name).exists():
             os.link(p, sub / p.name)
     return sub
@@ -215,7 +215,7 @@ def main() -> None:
         return
     if args.campaign:
         logs = logs_for("campaign_9x20x240", duration=240.0, seeds=20)
-        timed_checkin(subset_runs(logs, "campaign_warmup", 9), False, args.jobs)  # warm-up
+        timed_checkin(subset_runs(logs, "campaign_warmup"), False, args.jobs)  # warm-up: one seed of each variant
         print_trio("campaign scale, 9 variants x 20 seeds x 240 s at 50 Hz", len(find_logs(logs, "*.mcap").logs),
                    trio(logs, args.repeats, args.jobs, stage=False))
         print(f"\nload average at end {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
