@@ -35,7 +35,7 @@ from analysis.schema.reducers import reduce
 from analysis.schema.template import MetricSpec, RunsSpec, Template, load_template
 
 #: Bump when what process_run computes changes: it keys the result cache.
-WORK_VERSION = "4"
+WORK_VERSION = "5"
 #: How the status of a metric record whose window selected nothing in its run begins.
 EMPTY_WINDOW = "empty window: "
 
@@ -127,6 +127,7 @@ class Identity:
     mission_id: str | None
     source: IdentitySource
     reasons: tuple[str, ...]
+    code_commit: str | None = None
 
 
 #: YAML/JSON booleans written for on/off regime values
@@ -138,7 +139,8 @@ def run_identity(metadata: Mapping[str, Mapping[str, str]], spec: RunsSpec, path
 
     A regime key is read from the record, else from its ``params`` JSON; a key found in
     neither is ``"unknown"``, said in the reasons. Without the record, variant and run come
-    from the file name, said in the reasons too.
+    from the file name, said in the reasons too. The record's ``git_commit`` (the commit of the
+    code that flew the run) is kept as the run's ``code_commit``.
     """
     reasons: list[str] = []
     meta: dict[str, str] = dict(metadata.get(spec.metadata, {})) if spec.metadata else {}
@@ -170,6 +172,7 @@ def run_identity(metadata: Mapping[str, Mapping[str, str]], spec: RunsSpec, path
         mission_id=meta.get("mission_id"),
         source="metadata" if variant else "file name",
         reasons=tuple(reasons),
+        code_commit=meta.get("git_commit") or None,
     )
 
 
@@ -268,7 +271,7 @@ def _read(path: Path, template: Template, cache_dir: str | None, decoder: str,
     notes = tuple(SpecNote(n.kind, n.detail, n.offset) for n in log.spec_notes)
     run = RunRecord(run=ident.run, variant=ident.variant, seed=ident.seed, regime=ident.regime, params=ident.params,
                     mission_id=ident.mission_id, log=str(path), sha256=sha256 or log.sha256, status="ok",
-                    reasons=ident.reasons, identity=ident.source, spec_notes=notes)
+                    reasons=ident.reasons, identity=ident.source, spec_notes=notes, code_commit=ident.code_commit)
     try:
         if decoder == "native":  # one pass over the chunks for every topic the template names
             signals = evaluate_signals(template, log.arrays, source=str(path), read=log.read)

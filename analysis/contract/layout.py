@@ -3,6 +3,8 @@
 Under an output root (the template's ``outputs.root``, inside the project)::
 
     <root>/
+      history.duckdb  .history.lock                    the history store (every check-in below, :mod:`analysis.history`)
+      history/<experiment>/trends.png|.pdf|.json       the trend figures of ``checkin history``
       logs_<Mon><DD>_<YY>/                             one folder per night (the "day folder")
         CLAIMS.md  claims.jsonl  .claims.lock          the day ledgers
         .checkin.lock
@@ -36,6 +38,11 @@ LEDGER_JSONL = "claims.jsonl"
 CLAIMS_LOCK = ".claims.lock"
 CHECKIN_LOCK = ".checkin.lock"
 REPORT_LOCK = ".report.lock"
+#: The history store under the output root (a DuckDB file; DuckDB keeps its journal beside it
+#: as ``<name>.wal``) and the lock every reader and writer of it holds.
+HISTORY_DB = "history.duckdb"
+HISTORY_LOCK = ".history.lock"
+HISTORY_DIR = "history"
 
 
 def day_folder_name(when: datetime) -> str:
@@ -120,6 +127,11 @@ class CheckinPaths:
         return self.folder / "claims.yaml"
 
     @property
+    def history_json(self) -> Path:
+        """This night in the history (steps, since last night), written after the history append."""
+        return self.folder / "history.json"
+
+    @property
     def figures_dir(self) -> Path:
         return self.folder / "figures"
 
@@ -140,6 +152,26 @@ def ledger_dir(folder: Path) -> Path:
     its day folder when it sits in the dated layout (however it was named), else its parent."""
     folder = Path(os.path.normpath(Path(folder).absolute()))
     return folder.parents[2] if in_dated_layout(folder) else folder.parent
+
+
+def history_db(root: Path) -> Path:
+    """The history store of an output root: ``<root>/history.duckdb``."""
+    return Path(root) / HISTORY_DB
+
+
+def history_lock(root: Path) -> Path:
+    return Path(root) / HISTORY_LOCK
+
+
+def history_figures_dir(root: Path, experiment: str) -> Path:
+    """Where ``checkin history`` writes an experiment's trend figures: ``<root>/history/<experiment>``."""
+    return Path(root) / HISTORY_DIR / experiment
+
+
+def output_root_of(folder: Path) -> Path | None:
+    """The output root holding the check-in ``folder`` in the dated layout, None outside it."""
+    folder = Path(os.path.normpath(Path(folder).absolute()))
+    return folder.parents[3] if in_dated_layout(folder) else None
 
 
 #: Inside a cache folder (the project's ``.checkin/cache``, or ``--cache DIR``):

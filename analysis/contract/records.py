@@ -228,6 +228,8 @@ class RunRecord:
     does not say, with a reason). ``status`` is ``ok``, ``damaged`` (computed from a damaged log
     or from signals with holes; ``reasons`` say which) or ``failed`` (nothing computed).
     ``identity`` says whether variant and seed came from the log's metadata or its file name.
+    ``code_commit`` is the commit of the code that flew the run, as its metadata record's
+    ``git_commit`` says (None when it does not): the history names it when a metric steps.
     """
 
     run: str
@@ -245,10 +247,12 @@ class RunRecord:
     witness_check: WitnessSummary | None = None
     samples: int = 0
     identity: IdentitySource = "metadata"
+    code_commit: str | None = None
 
     def to_dict(self) -> dict[str, Json]:
         return {"run": self.run, "variant": self.variant, "seed": self.seed, "regime": dict(self.regime),
-                "params": dict(self.params), "mission_id": self.mission_id, "log": self.log, "sha256": self.sha256,
+                "params": dict(self.params), "mission_id": self.mission_id, "code_commit": self.code_commit,
+                "log": self.log, "sha256": self.sha256,
                 "status": self.status, "reasons": list(self.reasons), "damage": [d.to_dict() for d in self.damage],
                 "spec_notes": [n.to_dict() for n in self.spec_notes],
                 "witness_check": None if self.witness_check is None else self.witness_check.to_dict(),
@@ -264,7 +268,8 @@ class RunRecord:
                    damage=tuple(DamageRecord.from_dict(x.data, x.where) for x in d.each("damage", ())),
                    spec_notes=tuple(SpecNote.from_dict(x.data, x.where) for x in d.each("spec_notes", ())),
                    witness_check=None if wc is None else WitnessSummary.from_dict(wc, f"{where}.witness_check"),
-                   samples=d.integer("samples", 0), identity=d.choice("identity", ("metadata", "file name")))
+                   samples=d.integer("samples", 0), identity=d.choice("identity", ("metadata", "file name")),
+                   code_commit=d.opt_text("code_commit"))
 
 
 @dataclass(frozen=True)
