@@ -25,7 +25,8 @@ EXIT_CODES = """exit codes:
   0    done
   1    done, but incomplete or failing: a run failed or a window was empty (check-in written and
        marked partial; --allow-partial accepts it), wiki-check found problems, a claim was
-       rejected with --fail-on-reject
+       rejected with --fail-on-reject, a metric stepped on the night with --fail-on-regression,
+       the history could not be appended
   2    nothing done: bad input (one line names the file and what is wrong)
   130  interrupted"""
 
@@ -109,6 +110,24 @@ def _nightly(p: argparse.ArgumentParser) -> None:
     p.add_argument("--wiki", metavar="DIR", help="wiki folder (default: the project's wiki/)")
     p.add_argument("--allow-partial", action="store_true",
                    help="exit 0 although a run failed or a window was empty (its evidence still never replaces the wiki's)")
+    p.add_argument("--fail-on-regression", action="store_true",
+                   help="exit 1 when a summary metric of a variant stepped on this night, worse (or in a direction no "
+                        "claim calls better) than on the nights before")
+    _project(p)
+
+
+def _history(p: argparse.ArgumentParser) -> None:
+    p.add_argument("template", nargs="?", metavar="TEMPLATE",
+                   help="check-in template: its output root and experiment (default: the demo check-in)")
+    p.add_argument("--root", metavar="DIR", help="the output root holding logs_<day>/ folders (default: the template's)")
+    p.add_argument("--experiment", metavar="E", help="the experiment (default: the template's)")
+    p.add_argument("--metric", nargs="+", metavar="M", help="metrics to show (default: the summary metrics)")
+    p.add_argument("--variant", nargs="+", metavar="V", help="variants to show (default: all, the incumbent first)")
+    p.add_argument("--since", metavar="YYYY-MM-DD", help="first night to show")
+    p.add_argument("--json", action="store_true", help="the numbers, the steps and their provenance as JSON")
+    p.add_argument("--no-figures", action="store_true", help="do not draw the trend figures")
+    p.add_argument("--rebuild", action="store_true",
+                   help="rebuild the history database from the check-in folders (the source of truth) and exit")
     _project(p)
 
 
@@ -123,6 +142,7 @@ COMMANDS: dict[str, tuple[str, Adder, str]] = {
     "place": ("place a check-in's figures, numbers and verdicts in the wiki", _place, "analysis.cli.place"),
     "wiki-check": ("check the wiki's evidence against the latest metrics", _wiki_check, "analysis.cli.wiki_check"),
     "nightly": ("check-in, report, adjudication and placement in one go", _nightly, "analysis.cli.nightly"),
+    "history": ("each metric per night, trend figures and the steps across nights", _history, "analysis.cli.history"),
 }
 
 

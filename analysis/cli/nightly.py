@@ -7,6 +7,13 @@ summary (the metrics table, every verdict, where the PDF is) and exits 1 when th
 partial (a run failed, a window was empty; its evidence is then not placed in the wiki), when
 the wiki check finds a problem, or, with ``--fail-on-reject``, when a claim is REJECTed, so a
 nightly job can alert.
+
+After the adjudication the check-in is appended to its output root's history
+(:mod:`analysis.history`): the steps found on this night and the change since the previous
+night go into ``history.json``, which the report's first page and the wiki show. A history that
+cannot be appended (a corrupt database) is said in one line with the way out and makes the
+exit code 1; the report and the wiki go on without it. With ``--fail-on-regression`` a step on
+this night that is worse, or in a direction no claim calls better, exits 1 too.
 """
 from __future__ import annotations
 
@@ -25,6 +32,7 @@ from analysis.cli.demo import ensure_logs, needs_logs, seed_wiki
 from analysis.cli.run import report_problems
 from analysis.contract.records import Verdict
 from analysis.errors import CheckinError
+from analysis.history.night import Appended, append, step_lines
 from analysis.project import Project, find_project
 from analysis.report.claims import REJECT, adjudicate
 from analysis.report.latex import ReportResult, write_report
@@ -45,6 +53,8 @@ class NightlyResult:
     verdicts: list[Verdict]
     placed: PlaceResult | None       # None: not placed (a partial check-in)
     wiki_problems: list[Problem]
+    history: Appended | None = None  # None: not appended (``history_error`` says why)
+    history_error: str | None = None
 
 
 def _writable(path: Path) -> bool:
@@ -99,11 +109,21 @@ def run_nightly(template: str | Path | None = None, *, logs: str | Path | None =
     result = run_checkin(template_path, logs=logs, jobs=jobs, scheduler=scheduler, date=date, progress=progress,
                          allow_partial=allow_partial, project=where)
     verdicts = adjudicate(result.checkin_dir)  # first, so the report shows the recorded verdicts
+    history, history_error = _append_history(result.checkin_dir)  # before the report: its page 1 shows the steps
     report = write_report(result.checkin_dir, pdf=pdf)
     if result.manifest.partial:
-        return NightlyResult(result, report, verdicts, None, check_wiki(wiki))
+        return NightlyResult(result, report, verdicts, None, check_wiki(wiki), history, history_error)
     placed = place(result.checkin_dir, wiki_dir=wiki)
-    return NightlyResult(result, report, verdicts, placed, check_wiki(wiki, checkin_dir=result.checkin_dir))
+    return NightlyResult(result, report, verdicts, placed, check_wiki(wiki, checkin_dir=result.checkin_dir),
+                         history, history_error)
+
+
+def _append_history(checkin_dir: Path) -> tuple[Appended | None, str | None]:
+    """The check-in appended to its history, or why it could not be (the nightly goes on)."""
+    try:
+        return append(checkin_dir), None
+    except CheckinError as err:
+        return None, str(err)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -131,6 +151,7 @@ def main(args: argparse.Namespace) -> int:
         for why in nightly.placed.skipped:
             print(f"  not placed (left as it was): {why}")
     failures = ["the check-in is partial"] if partial else []
+    failures += _report_history(nightly, args.fail_on_regression)
     if nightly.wiki_problems:
         print(f"wiki-check: {len(nightly.wiki_problems)} problem(s):", file=sys.stderr)
         for p in nightly.wiki_problems:
@@ -143,3 +164,20 @@ def main(args: argparse.Namespace) -> int:
     for why in failures:
         print(f"nightly: {why}", file=sys.stderr)
     return EXIT_INCOMPLETE if failures else EXIT_OK
+
+
+def _report_history(nightly: NightlyResult, fail_on_regression: bool) -> list[str]:
+    """Print the night's place in the history; the failures it makes (the history could not be
+    appended; with ``fail_on_regression``, a step on this night that is not an improvement)."""
+    if nightly.history is None:
+        print(f"history:   not appended: {nightly.history_error}", file=sys.stderr)
+        return [f"the history could not be appended: {nightly.history_error}"]
+    note = nightly.history.note
+    print(f"history:   {nightly.history.database} ({note.nights} night(s) of {note.experiment}); "
+          f"{len(note.steps)} step(s) on this night")
+    for line in step_lines(note.steps):
+        print(f"  {line}")
+    bad = [s for s in note.steps if s.kind != "improvement"]
+    if bad and fail_on_regression:
+        return [f"{len(bad)} metric(s) stepped on this night (--fail-on-regression)"]
+    return []

@@ -78,6 +78,9 @@ class _Doc:
     def opt_integer(self, key: str) -> int | None:
         return cast("int | None", self._get(key, int, "an integer", True))
 
+    def number(self, key: str) -> float:
+        return float(self._get(key, (int, float), "a number", False))
+
     def opt_number(self, key: str) -> float | None:
         value = self._get(key, (int, float), "a number", True)
         return None if value is None else float(value)

@@ -1,0 +1,101 @@
+"""The nightly's part of the history: append a check-in, then say what its night means.
+
+:func:`append` syncs the store of the check-in's output root (so the check-in is in it),
+finds the steps of its experiment up to its night and compares its headline metrics with the
+previous night's check-in; the result, a :class:`~analysis.contract.history.HistoryNote`, is
+written into the check-in folder as ``history.json`` (atomically, under the history's lock)
+for the report's first page and the wiki.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from datetime import date, timedelta
+from pathlib import Path
+
+from analysis.contract.folder import Checkin, load_checkin
+from analysis.contract.history import HistoryNote, MetricDelta, Step, history_document
+from analysis.contract.layout import output_root_of
+from analysis.contract.records import FileRef
+from analysis.fsutil import atomic_write_bytes
+from analysis.history import series
+from analysis.history.detect import RULE, Rule
+from analysis.history.rows import folder_key
+from analysis.history.steps import checkin_changes, find, runs_by_variant, variant_changes
+from analysis.history.store import HistoryError, Store, SyncResult, open_store
+from analysis.provenance import git_commit, now_iso, tool_version
+
+#: Steps of the nights before this one that the note (and the report) still shows.
+RECENT_NIGHTS = 14
+
+
+@dataclass(frozen=True)
+class Appended:
+    note: HistoryNote
+    synced: SyncResult
+    database: Path
+
+
+def night_note(store: Store, checkin: Checkin, key: str, rule: Rule = RULE) -> HistoryNote:
+    """The history of ``checkin``'s night (it must be in the store under ``key``)."""
+    night = checkin.manifest.date
+    hist = series.load(store, checkin.experiment, until=night, pin=key)
+    if hist.latest.key != key:
+        raise HistoryError(f"{store.path}: check-in {key} is not in the history (see the lines about skipped "
+                           "check-ins above)")
+    steps = find(store, hist, rule)
+    tonight = tuple(s for s in steps if s.night == night)
+    first = (date.fromisoformat(night) - timedelta(days=RECENT_NIGHTS)).isoformat()
+    recent = tuple(sorted((s for s in steps if first <= s.night < night), key=lambda s: s.night, reverse=True))
+    prev = hist.nights[-2] if len(hist.nights) >= 2 else None
+    deltas: list[MetricDelta] = []
+    changes = []
+    per_variant: dict[str, tuple] = {}
+    if prev is not None:
+        before = load_checkin(store.root / prev.key, verify_figures=False)
+        variants = checkin.variants + [v for v in before.variants if v not in checkin.variants]
+        for m in hist.metrics:
+            for v in variants:
+                deltas.append(MetricDelta(m, checkin.unit(m) or before.unit(m), v, checkin.mean(v, m), before.mean(v, m)))
+        changes = checkin_changes(prev, hist.latest)
+        runs_then, runs_now = runs_by_variant(store, prev.key), runs_by_variant(store, key)
+        for v in variants:
+            found = variant_changes(runs_then.get(v), runs_now.get(v))
+            if found:
+                per_variant[v] = tuple(found)
+    return HistoryNote(
+        experiment=checkin.experiment, checkin_id=checkin.checkin_id, night=night, nights=len(hist.nights),
+        previous_checkin_id=prev.checkin_id if prev else None, previous_night=prev.night if prev else None,
+        steps=tonight, recent_steps=recent, since_last_night=tuple(deltas), changes=tuple(changes),
+        variant_changes=per_variant, rule=rule.text(), database=str(store.path),
+        inputs=tuple(FileRef(f"{n.key}/manifest.json", n.manifest_sha256) for n in hist.nights),
+        tool_version=tool_version(), git_commit=git_commit(), time=now_iso())
+
+
+def append(checkin_dir: Path, *, rule: Rule = RULE) -> Appended:
+    """Append a check-in to its output root's history and write its ``history.json``.
+
+    Raises:
+        HistoryError: the check-in is not in the dated layout under an output root, the
+            database cannot be opened or written (the message says how to rebuild it).
+        ContractError: the check-in folder cannot be read.
+    """
+    checkin = load_checkin(checkin_dir, verify_figures=False)
+    root = output_root_of(checkin.path)
+    if root is None:
+        raise HistoryError(f"{checkin.path}: not in the dated layout (<root>/logs_<day>/<experiment>/run/...): "
+                           "a check-in written with --out has no history")
+    with open_store(root) as (store, synced):
+        note = night_note(store, checkin, folder_key(root, checkin.path), rule)
+        atomic_write_bytes(checkin.paths.history_json, history_document(note))  # its writers hold the history lock
+        return Appended(note=note, synced=synced, database=store.path)
+
+
+def step_lines(steps: tuple[Step, ...] | list[Step]) -> list[str]:
+    """One line per step, for the terminal."""
+    out = []
+    for s in steps:
+        rel = f" ({s.relative:+.1%})" if s.relative is not None else ""
+        what = "; ".join(c.text() for c in s.changes) or "nothing recorded changed"
+        out.append(f"{s.kind} {s.night}: {s.metric} of {s.variant} {s.before:.4g} -> {s.after:.4g}{rel} "
+                   f"[{s.nights_before} nights before, z={s.z:.1f}]; changed: {what}")
+    return out

@@ -1,0 +1,128 @@
+"""``checkin history``'s outputs: each metric per night as a table, trend figures, JSON.
+
+:func:`report` computes the history of an experiment and its steps; :func:`write_figures`
+draws the trend figure (a panel per metric, a line per variant, the steps marked) as
+``<root>/history/<experiment>/trends.png`` and ``.pdf``, with the provenance sidecar
+``trends.json`` (the check-ins each night came from with their manifests' sha256, the
+figures' sha256, the rule, tool version, git commit, time); :func:`format_tables` and
+:func:`as_json` are the terminal's and ``--json``'s views of the same numbers.
+"""
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from analysis.contract.history import Step
+from analysis.contract.layout import history_figures_dir
+from analysis.contract.records import Json
+from analysis.fsutil import atomic_write_bytes
+from analysis.history import series
+from analysis.history.detect import RULE, Rule
+from analysis.history.series import History
+from analysis.history.steps import find
+from analysis.history.store import Store
+from analysis.provenance import sha256_file, stamp
+
+FIGURE_NAME = "trends"
+
+
+@dataclass(frozen=True)
+class HistoryReport:
+    history: History
+    steps: list[Step]
+    database: Path
+    figures: dict[str, Path]
+
+
+def report(store: Store, experiment: str, *, metrics: Sequence[str] | None = None,
+           variants: Sequence[str] | None = None, since: str | None = None, rule: Rule = RULE) -> HistoryReport:
+    """The experiment's nights and steps (see :func:`analysis.history.series.load`)."""
+    hist = series.load(store, experiment, metrics=metrics, variants=variants, since=since)
+    return HistoryReport(history=hist, steps=find(store, hist, rule), database=store.path, figures={})
+
+
+def _provenance(rep: HistoryReport) -> dict[str, Json]:
+    h = rep.history
+    return {"experiment": h.experiment, "database": str(rep.database), "rule": RULE.text(),
+            "inputs": [{"night": n.night, "checkin_id": n.checkin_id, "manifest": f"{n.key}/manifest.json",
+                        "sha256": n.manifest_sha256} for n in h.nights],
+            **stamp()}
+
+
+def write_figures(rep: HistoryReport, root: Path) -> dict[str, Path]:
+    """Draw the trend figure (PNG + PDF) and its provenance sidecar; returns the paths."""
+    from analysis.plots.trend import StepMark, TrendLine, TrendRequest, panels_of, render_trends
+
+    h = rep.history
+    index = {n.night: i for i, n in enumerate(h.nights)}
+    lines = {m: [TrendLine(v, h.levels[v, m]) for v in h.variants if np.isfinite(h.levels[v, m]).any()]
+             for m in h.metrics}
+    marks: dict[str, list[StepMark]] = {}
+    for s in rep.steps:
+        marks.setdefault(s.metric, []).append(StepMark(s.variant, index[s.night], f"{s.variant} {s.night}"))
+    req = TrendRequest(name=FIGURE_NAME, title=h.experiment, nights=tuple(n.night for n in h.nights),
+                       incumbent=h.incumbent, panels=panels_of(h.metrics, h.units, lines, marks))
+    out = history_figures_dir(root, h.experiment)
+    png, pdf = render_trends(req, out)
+    side = out / f"{FIGURE_NAME}.json"
+    doc = {**_provenance(rep), "png": png.name, "pdf": pdf.name, "sha256_png": sha256_file(png),
+           "sha256_pdf": sha256_file(pdf), "metrics": h.metrics, "variants": h.variants,
+           "steps": [s.to_dict() for s in rep.steps]}
+    atomic_write_bytes(side, (json.dumps(doc, indent=1, sort_keys=True) + "\n").encode())
+    return {"png": png, "pdf": pdf, "provenance": side}
+
+
+def _num(value: float) -> str:
+    return "--" if not math.isfinite(value) else f"{value:.4g}"
+
+
+def format_tables(rep: HistoryReport) -> str:
+    """Each metric per night: one row a night, a column a variant; ``*`` marks a step's first
+    night, explained under the table."""
+    h = rep.history
+    out = [f"{h.experiment}: {len(h.nights)} night(s), {h.nights[0].night} .. {h.nights[-1].night}; "
+           f"{len(h.variants)} variant(s); {len(rep.steps)} step(s); {rep.database}"]
+    stepped = {(s.variant, s.metric, s.night) for s in rep.steps}
+    width = max([len("night"), 10])
+    for m in h.metrics:
+        cols = [max(len(v), 10) for v in h.variants]
+        out.append("")
+        out.append(f"{m}" + (f" [{h.units[m]}]" if h.units.get(m) else ""))
+        out.append("  ".join(["night".ljust(width), *(v.rjust(c) for v, c in zip(h.variants, cols, strict=True))]))
+        for i, n in enumerate(h.nights):
+            cells = []
+            for v, c in zip(h.variants, cols, strict=True):
+                mark = "*" if (v, m, n.night) in stepped else " "
+                cells.append((_num(float(h.levels[v, m][i])) + mark).rjust(c + 1))
+            out.append("  ".join([n.night.ljust(width), *cells]).rstrip())
+        for s in rep.steps:
+            if s.metric == m:
+                rel = f" ({s.relative:+.1%})" if s.relative is not None else ""
+                what = "; ".join(c.text() for c in s.changes) or "nothing recorded changed"
+                out.append(f"  * {s.kind} on {s.night} ({s.variant}): {_num(s.before)} -> {_num(s.after)}{rel}, "
+                           f"z={s.z:.1f} over {s.nights_before} night(s) before; changed: {what}")
+    return "\n".join(out)
+
+
+def _finite(values: np.ndarray) -> list[float | None]:
+    return [float(x) if math.isfinite(x) else None for x in values]
+
+
+def as_json(rep: HistoryReport) -> dict[str, Json]:
+    """The same numbers as :func:`format_tables`, with provenance."""
+    h = rep.history
+    return {
+        **_provenance(rep),
+        "nights": [n.night for n in h.nights], "checkins": [n.checkin_id for n in h.nights],
+        "variants": h.variants, "incumbent": h.incumbent,
+        "metrics": {m: {"unit": h.units.get(m, ""),
+                        "values": {v: _finite(h.levels[v, m]) for v in h.variants},
+                        "runs": {v: [int(k) for k in h.counts[v, m]] for v in h.variants}} for m in h.metrics},
+        "steps": [s.to_dict() for s in rep.steps],
+        "figures": {k: str(p) for k, p in rep.figures.items()},
+    }
