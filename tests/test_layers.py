@@ -22,8 +22,9 @@ ALLOWED: dict[str, set[str]] = {
     "contract": {"base"},
     "checkin": {"base", "ingest", "robot", "plots", "schema", "contract"},
     "report": {"base", "plots", "schema", "contract"},
+    "history": {"base", "plots", "schema", "contract"},
     "demo": {"base", "robot"},
-    "cli": {"base", "ingest", "robot", "plots", "schema", "contract", "checkin", "report", "demo"},
+    "cli": {"base", "ingest", "robot", "plots", "schema", "contract", "checkin", "report", "history", "demo"},
     "facade": {"base", "ingest"},  # analysis/__init__.py: open_log for users, nothing inside uses it
 }
 

@@ -52,9 +52,9 @@ class Rule:
     def text(self) -> str:
         return (f"a step is a change point of a variant's nightly level (exact penalized least squares, "
                 f"penalty z^2 per change point) whose shift is at least z = {self.z:g} standard errors "
-                f"(noise: the seed spread of a night's mean, the night-to-night spread, whichever is larger) "
-                f"and at least {self.min_effect:.0%} of the larger level, with at least {self.min_before} nights "
-                "before it")
+                f"(noise of a night's level: the largest of the seed spread of its mean, the night-to-night spread "
+                f"and {self.min_effect:.0%} of the median level / z) and at least {self.min_effect:.0%} of the larger "
+                f"level, with at least {self.min_before} nights before it")
 
 
 RULE = Rule()

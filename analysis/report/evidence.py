@@ -25,6 +25,7 @@ from pathlib import Path
 from analysis.contract.folder import SAFE_NAME_RE, Checkin
 from analysis.contract.records import Json, Verdict
 from analysis.errors import CheckinError
+from analysis.report.history_view import md_context
 from analysis.report.render import fmt_number, md_environment, render
 
 BEGIN_RE = re.compile(r"^\s*<!--\s*evidence:begin\b(?P<attrs>.*?)-->\s*$")
@@ -185,8 +186,10 @@ def render_body(checkin: Checkin, block: Block, *, assets_rel: str, prov: dict[s
     figures = [{"name": f, "src": f"{assets_rel}/{asset_name(checkin.experiment, f)}"} for f in block.figures]
     rows = [{"metric": m, "unit": checkin.unit(m), "cells": cells} for m, cells in expected_cells(checkin, block)]
     several = [v for v in variants if len(checkin.runs_of(v)) > 1]
+    history = md_context(checkin, variants, block.metrics)  # evidence_history.md.j2 (issue 14)
     return render(md_environment(), "evidence_block.md.j2", block=block, figures=figures, rows=rows,
-                  variants=variants, several=several, claims=[verdicts[c] for c in block.claims], prov=prov)
+                  variants=variants, several=several, claims=[verdicts[c] for c in block.claims], prov=prov,
+                  history=history)
 
 
 TABLE_ROW_RE = re.compile(r"^\|(.*)\|\s*$")

@@ -34,6 +34,7 @@ from analysis.contract.records import GateResult, Verdict, WitnessSummary
 from analysis.errors import CheckinError
 from analysis.fsutil import atomic_write_bytes, atomic_write_text, confined, file_lock
 from analysis.provenance import stamp
+from analysis.report import history_view
 from analysis.report.claims import evaluate
 from analysis.report.render import TexSafe, render, tex_environment, tex_num, tex_pct
 
@@ -359,6 +360,7 @@ def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
             assets.append(dest)
         context = build_context(checkin, verdicts, recorded, figure_files)
         context["claims_error"] = claims_error
+        context["history"] = history_view.tex_context(checkin)  # page 1: report_history.tex.j2 (issue 14)
         tex = render(tex_environment(), "report.tex.j2", **context)
         tex_path = out_dir / "report.tex"
         if not pdf:
