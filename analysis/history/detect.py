@@ -15,11 +15,12 @@ change point that survives three tests (:data:`RULE` says it in one line for the
    (4: about 6e-5 two-sided for Gaussian noise, so a year of nightly series of dozens of
    metrics raises few false alarms).
 3. **Effect size.** The shift is at least :attr:`Rule.min_effect` (5 %) of the larger of the
-   two levels, and at least :attr:`Rule.min_before` (3) nights precede it.
+   two levels, and at least :attr:`Rule.min_before` (3) nights of the series precede it.
 
 A cut failing 2 or 3 is removed (the one with the smallest z first) and its two runs merged;
 the tests repeat until every cut passes. The last night may be a run of its own, so a step is
-found on the night it happens.
+found on the night it happens; a single odd night is then two steps (there and back), which
+the nights after it show.
 
 **The noise.** ``sigma`` is the largest of: the seed spread (the pooled within-night standard
 deviation of the runs' values, divided by the square root of the median number of runs a
@@ -154,7 +155,7 @@ def _test(x: np.ndarray, bounds: list[int], i: int, sigma: float, rule: Rule) ->
     se = sigma * math.sqrt(1.0 / n_a + 1.0 / n_b)
     z = abs(after - before) / se if se > 0 else math.inf
     big = abs(after - before) >= rule.min_effect * max(abs(before), abs(after))
-    ok = n_a >= rule.min_before and big and z >= rule.z and after != before
+    ok = c >= rule.min_before and big and z >= rule.z and after != before
     return ok, Shift(index=c, before=before, after=after, n_before=n_a, n_after=n_b, noise=sigma, z=z)
 
 

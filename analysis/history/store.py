@@ -290,6 +290,7 @@ def _sync(store: Store) -> SyncResult:
             except CheckinError as err:
                 why = str(err)
             if why is not None:
+                why = why.replace(str(disk[key]), key)  # the same words wherever the root is
                 con.execute("INSERT INTO skipped VALUES (?, ?, ?)", [key, prints[key], why])
                 result.skipped.append((key, why))
                 continue
