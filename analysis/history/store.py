@@ -38,6 +38,7 @@ regime, metric, value, unit).
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
 import shutil
 import tempfile
@@ -220,7 +221,7 @@ def open_store(root: Path, *, sync: bool = True, create: bool = True,
         raise HistoryError(f"{root}: output root not found (no check-ins here yet)")
     with file_lock(history_lock(root), timeout_s=timeout_s):
         path = history_db(root)
-        clear_stale_temps(path)  # a killed rebuild's temp database
+        _clear_stale(path)
         con = _connect(path, create=create)
         try:
             store = Store(root, con)
@@ -314,6 +315,19 @@ def _key_table(keys: list[str]) -> Any:
     return pa.table({"checkin_key": keys})
 
 
+def _clear_stale(path: Path) -> None:
+    """Remove what a killed rebuild left beside ``path``: its temp database and that one's
+    journal and spill folder (``.<name>.XXXX.tmp``, ``.tmp.wal``, ``.tmp.tmp/``). Only under the
+    lock every writer takes."""
+    clear_stale_temps(path)
+    for p in path.parent.glob(f".{glob.escape(path.name)}.*.tmp.*"):
+        with contextlib.suppress(OSError):
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            elif p.is_file() or p.is_symlink():
+                p.unlink()
+
+
 def rebuild(root: Path, *, timeout_s: float = 600.0) -> SyncResult:
     """Write the history of ``root`` anew from its check-in folders and rename it in.
 
@@ -329,7 +343,7 @@ def rebuild(root: Path, *, timeout_s: float = 600.0) -> SyncResult:
         raise HistoryError(f"{root}: output root not found (no check-ins here yet)")
     path = history_db(root)
     with file_lock(history_lock(root), timeout_s=timeout_s):
-        clear_stale_temps(path)
+        _clear_stale(path)
         fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=root)
         os.close(fd)
         tmp = Path(tmp_name)
