@@ -48,8 +48,8 @@ def main(args: argparse.Namespace) -> int:
         if experiment is None:
             raise HistoryError(f"{store.path}: name an experiment (--experiment); experiments: {', '.join(have) or 'none'}")
         rep = trends.report(store, experiment, metrics=args.metric, variants=args.variant, since=args.since)
-    if not args.no_figures:
-        rep.figures.update(trends.write_figures(rep, root))
+        if not args.no_figures:  # under the history's lock, like the nightly's drawing of them
+            rep.figures.update(trends.write_figures(rep, root))
     if args.json:
         print(json.dumps(trends.as_json(rep), indent=1, sort_keys=True))
     else:

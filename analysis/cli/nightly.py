@@ -121,7 +121,7 @@ def run_nightly(template: str | Path | None = None, *, logs: str | Path | None =
 def _append_history(checkin_dir: Path) -> tuple[Appended | None, str | None]:
     """The check-in appended to its history, or why it could not be (the nightly goes on)."""
     try:
-        return append(checkin_dir), None
+        return append(checkin_dir, figures=True), None
     except CheckinError as err:
         return None, str(err)
 
@@ -177,6 +177,8 @@ def _report_history(nightly: NightlyResult, fail_on_regression: bool) -> list[st
           f"{len(note.steps)} step(s) on this night")
     for line in step_lines(note.steps):
         print(f"  {line}")
+    if "png" in nightly.history.figures:
+        print(f"trends:    {nightly.history.figures['png']}")
     bad = [s for s in note.steps if s.kind != "improvement"]
     if bad and fail_on_regression:
         return [f"{len(bad)} metric(s) stepped on this night (--fail-on-regression)"]

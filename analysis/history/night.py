@@ -17,7 +17,7 @@ from analysis.contract.history import HistoryNote, MetricDelta, Step, history_do
 from analysis.contract.layout import output_root_of
 from analysis.contract.records import FileRef
 from analysis.fsutil import atomic_write_bytes
-from analysis.history import series
+from analysis.history import series, trends
 from analysis.history.detect import RULE, Rule
 from analysis.history.rows import folder_key
 from analysis.history.steps import checkin_changes, find, runs_by_variant, variant_changes
@@ -33,6 +33,7 @@ class Appended:
     note: HistoryNote
     synced: SyncResult
     database: Path
+    figures: dict[str, Path]        # the experiment's trend figure (empty: not drawn)
 
 
 def night_note(store: Store, checkin: Checkin, key: str, rule: Rule = RULE) -> HistoryNote:
@@ -71,8 +72,12 @@ def night_note(store: Store, checkin: Checkin, key: str, rule: Rule = RULE) -> H
         tool_version=tool_version(), git_commit=git_commit(), time=now_iso())
 
 
-def append(checkin_dir: Path, *, rule: Rule = RULE) -> Appended:
+def append(checkin_dir: Path, *, rule: Rule = RULE, figures: bool = False) -> Appended:
     """Append a check-in to its output root's history and write its ``history.json``.
+
+    With ``figures``, also draw the experiment's trend figure as ``checkin history`` does with
+    its defaults (every night, the summary metrics, every variant), so that command finds it
+    drawn (:func:`analysis.history.trends.write_figures` keeps a figure of unchanged data).
 
     Raises:
         HistoryError: the check-in is not in the dated layout under an output root, the
@@ -87,7 +92,10 @@ def append(checkin_dir: Path, *, rule: Rule = RULE) -> Appended:
     with open_store(root) as (store, synced):
         note = night_note(store, checkin, folder_key(root, checkin.path), rule)
         atomic_write_bytes(checkin.paths.history_json, history_document(note))  # its writers hold the history lock
-        return Appended(note=note, synced=synced, database=store.path)
+        drawn = {}
+        if figures:
+            drawn = trends.write_figures(trends.report(store, checkin.experiment, rule=rule), root)
+        return Appended(note=note, synced=synced, database=store.path, figures=drawn)
 
 
 def step_lines(steps: tuple[Step, ...] | list[Step]) -> list[str]:

@@ -105,6 +105,11 @@ def nights(store: Store, experiment: str, *, since: str | None = None, until: st
             for r in rows]
 
 
+def _marks(values: Sequence[str]) -> str:
+    """``?, ?, ?``: one placeholder per value (an IN list scans faster than list_contains)."""
+    return ", ".join("?" * len(values)) or "NULL"
+
+
 def _check_names(asked: Sequence[str], have: Sequence[str], what: str, experiment: str) -> None:
     for name in asked:
         if name not in have:
@@ -134,12 +139,17 @@ def load(store: Store, experiment: str, *, metrics: Sequence[str] | None = None,
         raise HistoryError(f"{store.path}: no complete check-in of '{experiment}'"
                            + (f" since {since}" if since else "") + (f" until {until}" if until else ""))
     params = _chosen_params(experiment, since, until, pin)
-    names = store.query(CHOSEN + """SELECT m.metric, any_value(m.unit) FROM metrics m JOIN chosen c USING (checkin_key)
-                                    GROUP BY m.metric ORDER BY min(c.idx), min(m.rowid)""", params)
+    # names and units from the latest night's records (a few thousand rows); all the nights' only
+    # when a metric asked for is not among them; variants from the runs (a row per run, not per metric)
+    names = store.query("""SELECT metric, any_value(unit) FROM metrics WHERE checkin_key = ?
+                           GROUP BY metric ORDER BY min(rowid)""", [chosen[-1].key])
+    if metrics and not set(metrics) <= {n for n, _ in names}:
+        names = store.query(CHOSEN + """SELECT m.metric, any_value(m.unit) FROM metrics m JOIN chosen c USING (checkin_key)
+                                        GROUP BY m.metric ORDER BY max(c.idx) DESC, min(m.rowid)""", params)
     all_metrics = [n for n, _ in names]
     units = {n: u or "" for n, u in names}
-    seen = store.query(CHOSEN + """SELECT m.variant FROM metrics m JOIN chosen c USING (checkin_key)
-                                   GROUP BY m.variant ORDER BY min(c.idx), min(m.rowid)""", params)
+    seen = store.query(CHOSEN + """SELECT r.variant FROM runs r JOIN chosen c USING (checkin_key)
+                                   GROUP BY r.variant ORDER BY min(c.idx), min(r.rowid)""", params)
     all_variants = [v for (v,) in seen]
     if metrics:
         _check_names(metrics, all_metrics, "metric", experiment)
@@ -153,11 +163,11 @@ def load(store: Store, experiment: str, *, metrics: Sequence[str] | None = None,
         inc = chosen[-1].incumbent
         wanted_v = ([inc] if inc in all_variants else []) + [v for v in all_variants if v != inc]
     cols = store.columns(
-        CHOSEN + """SELECT c.idx, m.variant, m.metric, count(m.value) AS n, fsum(m.value) / count(m.value) AS level,
+        CHOSEN + f"""SELECT c.idx, m.variant, m.metric, count(m.value) AS n, fsum(m.value) / count(m.value) AS level,
                            coalesce(var_samp(m.value), 'NaN'::DOUBLE) AS var
                     FROM metrics m JOIN chosen c USING (checkin_key)
-                    WHERE m.value IS NOT NULL AND list_contains(?, m.metric) AND list_contains(?, m.variant)
-                    GROUP BY ALL""", [*params, wanted_m, wanted_v])
+                    WHERE m.value IS NOT NULL AND m.metric IN ({_marks(wanted_m)}) AND m.variant IN ({_marks(wanted_v)})
+                    GROUP BY ALL""", [*params, *wanted_m, *wanted_v])
     hist = History(experiment=experiment, nights=chosen, metrics=wanted_m, variants=wanted_v,
                    units={m: units.get(m, "") for m in wanted_m})
     n = len(chosen)

@@ -26,7 +26,7 @@ from analysis.history.detect import RULE, Rule
 from analysis.history.series import History
 from analysis.history.steps import find
 from analysis.history.store import Store
-from analysis.provenance import sha256_file, stamp
+from analysis.provenance import sha256_bytes, sha256_file, stamp, tool_version
 
 FIGURE_NAME = "trends"
 
@@ -54,11 +54,50 @@ def _provenance(rep: HistoryReport) -> dict[str, Json]:
             **stamp()}
 
 
+#: Bump when the trend figure's drawing changes: it keys the figures (see :func:`figure_key`).
+FIGURE_VERSION = "1"
+
+
+def figure_key(rep: HistoryReport) -> str:
+    """What the trend figure is drawn from: the nights' check-ins (manifest sha256), the metrics,
+    variants and steps shown, the rule, the tool and :data:`FIGURE_VERSION`. The same key means
+    the same figure, so it is not drawn again."""
+    h = rep.history
+    doc = {"inputs": [[n.night, n.key, n.manifest_sha256] for n in h.nights], "metrics": h.metrics,
+           "variants": h.variants, "incumbent": h.incumbent, "steps": [s.to_dict() for s in rep.steps],
+           "rule": RULE.text(), "tool": tool_version(), "figure": FIGURE_VERSION}
+    return sha256_bytes(json.dumps(doc, sort_keys=True).encode())
+
+
+def _drawn(side: Path, key: str) -> dict[str, Path] | None:
+    """The figures of ``key`` when the sidecar says they were drawn from it and they are intact."""
+    try:
+        doc = json.loads(side.read_bytes())
+        if doc.get("key") != key:
+            return None
+        png, pdf = side.with_name(doc["png"]), side.with_name(doc["pdf"])
+        if sha256_file(png) == doc["sha256_png"] and sha256_file(pdf) == doc["sha256_pdf"]:
+            return {"png": png, "pdf": pdf, "provenance": side}
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    return None
+
+
 def write_figures(rep: HistoryReport, root: Path) -> dict[str, Path]:
-    """Draw the trend figure (PNG + PDF) and its provenance sidecar; returns the paths."""
+    """Draw the trend figure (PNG + PDF) and its provenance sidecar; returns the paths.
+
+    When the sidecar says the figures there were drawn from the same data (:func:`figure_key`)
+    and their bytes still match, they are kept as they are.
+    """
+    h = rep.history
+    out = history_figures_dir(root, h.experiment)
+    side = out / f"{FIGURE_NAME}.json"
+    key = figure_key(rep)
+    kept = _drawn(side, key)
+    if kept is not None:
+        return kept
     from analysis.plots.trend import StepMark, TrendLine, TrendRequest, panels_of, render_trends
 
-    h = rep.history
     index = {n.night: i for i, n in enumerate(h.nights)}
     lines = {m: [TrendLine(v, h.levels[v, m]) for v in h.variants if np.isfinite(h.levels[v, m]).any()]
              for m in h.metrics}
@@ -67,10 +106,8 @@ def write_figures(rep: HistoryReport, root: Path) -> dict[str, Path]:
         marks.setdefault(s.metric, []).append(StepMark(s.variant, index[s.night], f"{s.variant} {s.night}"))
     req = TrendRequest(name=FIGURE_NAME, title=h.experiment, nights=tuple(n.night for n in h.nights),
                        incumbent=h.incumbent, panels=panels_of(h.metrics, h.units, lines, marks))
-    out = history_figures_dir(root, h.experiment)
     png, pdf = render_trends(req, out)
-    side = out / f"{FIGURE_NAME}.json"
-    doc = {**_provenance(rep), "png": png.name, "pdf": pdf.name, "sha256_png": sha256_file(png),
+    doc = {**_provenance(rep), "key": key, "png": png.name, "pdf": pdf.name, "sha256_png": sha256_file(png),
            "sha256_pdf": sha256_file(pdf), "metrics": h.metrics, "variants": h.variants,
            "steps": [s.to_dict() for s in rep.steps]}
     atomic_write_bytes(side, (json.dumps(doc, indent=1, sort_keys=True) + "\n").encode())

@@ -73,7 +73,7 @@ def _figure(req: TrendRequest) -> Any:
     x = np.arange(len(req.nights))
     top = 1.0 - 0.62 / height   # room for the title and the legend above the panels
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.4 / height, top=top - 0.25 / height, hspace=0.5, wspace=0.22)
-    axes = fig.subplots(rows, cols, squeeze=False, sharex=True)
+    axes = fig.subplots(rows, cols, squeeze=False)
 
     def night_label(value: float, _pos: object) -> str:
         i = int(round(value))
@@ -94,15 +94,19 @@ def _figure(req: TrendRequest) -> Any:
             y = ys.get(mark.variant)
             if y is not None and 0 <= mark.night < len(y) and np.isfinite(y[mark.night]):
                 ax.plot([mark.night], [y[mark.night]], marker="v", ms=7, color=colour, zorder=9, ls="none")
-        ax.set_title(f"{panel.metric}" + (f" [{panel.unit}]" if panel.unit else ""), fontsize=9)
+        # a fixed title height: matplotlib's automatic title placement was a third of the drawing time
+        ax.set_title(f"{panel.metric}" + (f" [{panel.unit}]" if panel.unit else ""), fontsize=9, y=1.0, pad=3)
         ax.tick_params(labelsize=7)
         ax.grid(True, alpha=0.3)
+        ax.set_xlim(-0.5, max(len(x) - 0.5, 0.5))
         ax.xaxis.set_major_locator(MaxNLocator(nbins=MAX_TICKS, integer=True))
+        ax.yaxis.set_major_locator(MaxNLocator(nbins=4))
         ax.xaxis.set_major_formatter(FuncFormatter(night_label))
-    for ax in list(axes.flat)[n:]:
-        ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.tick_params(labelbottom=True)
+    for i, ax in enumerate(axes.flat):
+        if i >= n:
+            ax.set_visible(False)
+        elif i < n - cols:  # the panel below shows the nights
+            ax.tick_params(labelbottom=False)
     span = f"{req.nights[0]} .. {req.nights[-1]}" if req.nights else "no nights"
     fig.suptitle(f"{req.title}: {span} ({len(req.nights)} nights); \u25bc step", fontsize=10, y=1.0 - 0.08 / height,
                  va="top")
