@@ -4,11 +4,13 @@ Writes the year as check-in folders (through the contract's documents, like the 
 in bench/data/history/, git-ignored), builds the store from the first 364 nights, then times:
 
 - a night's append: the 365th night's folder synced into the store (what the nightly's append
-  does before its note), and the nightly's whole history step (``analysis.history.night.append``:
-  the sync, the steps of every variant's summary metrics over the year, since last night,
-  ``history.json``), each from a copy of the 364-night database;
+  does before its note), the history step (``analysis.history.night.append``: the sync, the steps
+  of every variant's summary metrics over the year, since last night, ``history.json``) and the
+  nightly's whole history step (that, and the trend figure drawn), each from a copy of the
+  364-night database;
 - ``checkin history`` of the experiment with its figures: in this process (the handler, imports
-  warm) and as a whole process (interpreter start and imports included);
+  warm) and as a whole process (interpreter start and imports included), the figures drawn
+  (their sidecar deleted first) and found drawn from the same data (what follows a nightly);
 - the same append and query on SQLite (the standard library's), with the same tables and an
   index, for the choice of engine.
 
@@ -109,6 +111,7 @@ def bench_duckdb(root: Path, repeats: int) -> dict[str, list[float]]:
     shutil.copyfile(db, saved)
     out: dict[str, list[float]] = {"build 364 nights (rebuild)": [build], "append: sync the new night": [],
                                    "append: nightly history step (sync, steps, since last night, history.json)": [],
+                                   "append: the nightly's whole history step, the trend figure drawn too": [],
                                    "checkin history, in process, figures drawn": [],
                                    "checkin history, whole process, figures drawn": [],
                                    "checkin history, in process, figures unchanged (kept)": [],
@@ -123,6 +126,11 @@ def bench_duckdb(root: Path, repeats: int) -> dict[str, list[float]]:
         t0 = time.perf_counter()
         note = append(last).note
         out["append: nightly history step (sync, steps, since last night, history.json)"].append(time.perf_counter() - t0)
+        _restore(db, saved)
+        (root / "history" / "bench" / "trends.json").unlink(missing_ok=True)
+        t0 = time.perf_counter()
+        append(last, figures=True)
+        out["append: the nightly's whole history step, the trend figure drawn too"].append(time.perf_counter() - t0)
     print(f"night {note.night}: {len(note.steps)} step(s) tonight, {note.nights} nights", file=sys.stderr)
     args = ["history", "--root", str(root), "--experiment", "bench"]
     with contextlib.redirect_stdout(io.StringIO()):

@@ -23,7 +23,7 @@ _GATE_BETTER = {"<=": "lower", "<": "lower", ">=": "higher", ">": "higher"}
 
 
 def regime_text(regime: Mapping[str, str]) -> str:
-    """``targeting=on`` (keys sorted, comma-separated; empty without regime keys)."""
+    """``key=value`` per regime key (keys sorted, comma-separated; empty without regime keys)."""
     return ",".join(f"{k}={regime[k]}" for k in sorted(regime))
 
 
