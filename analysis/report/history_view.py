@@ -57,10 +57,10 @@ def _since_tables(deltas: Sequence[MetricDelta], variants: Sequence[str]) -> lis
                 if d is None:
                     cells.append({"value": TexSafe("--"), "change": TexSafe("")})
                     continue
-                if d.relative is not None:
-                    change = tex_pct(d.relative)
-                elif d.value is not None and d.value == d.previous:
+                if d.value is not None and d.value == d.previous:
                     change = TexSafe("$\\pm0$")
+                elif d.relative is not None:
+                    change = tex_pct(d.relative)
                 elif d.value is not None and d.previous == 0:
                     change = TexSafe("from 0")
                 else:
