@@ -182,3 +182,18 @@ def load(store: Store, experiment: str, *, metrics: Sequence[str] | None = None,
         hist.counts[v, m][i] = k
         hist.variances[v, m][i] = var
     return hist
+
+
+def verdicts(store: Store, hist: History) -> dict[str, list[str | None]]:
+    """Each claim's verdict per night of ``hist`` (None: not adjudicated that night), claims in
+    order of first appearance."""
+    keys = [n.key for n in hist.nights]
+    if not keys:
+        return {}
+    rows = store.query(f"""SELECT checkin_key, claim_id, verdict FROM verdicts WHERE checkin_key IN ({_marks(keys)})
+                           ORDER BY rowid""", keys)
+    index = {k: i for i, k in enumerate(keys)}
+    out: dict[str, list[str | None]] = {}
+    for key, claim, verdict in sorted(rows, key=lambda r: index[r[0]]):
+        out.setdefault(claim, [None] * len(keys))[index[key]] = verdict
+    return out

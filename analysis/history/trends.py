@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -37,13 +37,15 @@ class HistoryReport:
     steps: list[Step]
     database: Path
     figures: dict[str, Path]
+    verdicts: dict[str, list[str | None]] = field(default_factory=dict)  # claim -> verdict per night
 
 
 def report(store: Store, experiment: str, *, metrics: Sequence[str] | None = None,
            variants: Sequence[str] | None = None, since: str | None = None, rule: Rule = RULE) -> HistoryReport:
     """The experiment's nights and steps (see :func:`analysis.history.series.load`)."""
     hist = series.load(store, experiment, metrics=metrics, variants=variants, since=since)
-    return HistoryReport(history=hist, steps=find(store, hist, rule), database=store.path, figures={})
+    return HistoryReport(history=hist, steps=find(store, hist, rule), database=store.path, figures={},
+                         verdicts=series.verdicts(store, hist))
 
 
 def _provenance(rep: HistoryReport) -> dict[str, Json]:
@@ -143,6 +145,14 @@ def format_tables(rep: HistoryReport) -> str:
                 what = "; ".join(c.text() for c in s.changes) or "nothing recorded changed"
                 out.append(f"  * {s.kind} on {s.night} ({s.variant}): {_num(s.before)} -> {_num(s.after)}{rel}, "
                            f"z={s.z:.1f} over {s.nights_before} night(s) before; changed: {what}")
+    if rep.verdicts:
+        claims = list(rep.verdicts)
+        cols = [max(len(c), 12) for c in claims]
+        out += ["", "claims (verdict per night)",
+                "  ".join(["night".ljust(width), *(c.rjust(w) for c, w in zip(claims, cols, strict=True))])]
+        for i, n in enumerate(h.nights):
+            cells = [(rep.verdicts[c][i] or "--").rjust(w) for c, w in zip(claims, cols, strict=True)]
+            out.append("  ".join([n.night.ljust(width), *cells]).rstrip())
     return "\n".join(out)
 
 
@@ -161,5 +171,6 @@ def as_json(rep: HistoryReport) -> dict[str, Json]:
                         "values": {v: _finite(h.levels[v, m]) for v in h.variants},
                         "runs": {v: [int(k) for k in h.counts[v, m]] for v in h.variants}} for m in h.metrics},
         "steps": [s.to_dict() for s in rep.steps],
+        "verdicts": rep.verdicts,
         "figures": {k: str(p) for k, p in rep.figures.items()},
     }

@@ -112,6 +112,10 @@ def test_the_step_is_found_on_its_night_for_the_metrics_that_moved(sequence: dic
         for v in ("incumbent", "low_onset"):
             assert out["metrics"][m]["values"][v] == pytest.approx(levels[v, m], rel=1e-12, abs=1e-15)
     assert out["nights"] == NIGHTS
+    # each claim's verdict per night, as each night's verdicts.json recorded it
+    cks = [load_checkin(f, verify_figures=False) for f in sequence["folders"]]
+    assert out["verdicts"] == {v.claim_id: [next(x.verdict for x in ck.verdicts if x.claim_id == v.claim_id) for ck in cks]
+                               for v in cks[-1].verdicts}
 
 
 def test_the_nightly_says_it_on_that_night_and_only_then(sequence: dict) -> None:
