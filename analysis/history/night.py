@@ -16,7 +16,7 @@ from analysis.contract.folder import Checkin, load_checkin
 from analysis.contract.history import HistoryNote, MetricDelta, Step, history_document
 from analysis.contract.layout import output_root_of
 from analysis.contract.records import FileRef
-from analysis.fsutil import atomic_write_bytes
+from analysis.fsutil import atomic_write_bytes, clear_stale_temps
 from analysis.history import series, trends
 from analysis.history.detect import RULE, Rule
 from analysis.history.rows import folder_key
@@ -91,7 +91,8 @@ def append(checkin_dir: Path, *, rule: Rule = RULE, figures: bool = False) -> Ap
                            "a check-in written with --out has no history")
     with open_store(root) as (store, synced):
         note = night_note(store, checkin, folder_key(root, checkin.path), rule)
-        atomic_write_bytes(checkin.paths.history_json, history_document(note))  # its writers hold the history lock
+        clear_stale_temps(checkin.paths.history_json)  # its writers all hold the history lock
+        atomic_write_bytes(checkin.paths.history_json, history_document(note))
         drawn = {}
         if figures:
             drawn = trends.write_figures(trends.report(store, checkin.experiment, rule=rule), root)

@@ -20,7 +20,7 @@ import numpy as np
 from analysis.contract.history import Step
 from analysis.contract.layout import history_figures_dir
 from analysis.contract.records import Json
-from analysis.fsutil import atomic_write_bytes
+from analysis.fsutil import atomic_write_bytes, clear_stale_temps
 from analysis.history import series
 from analysis.history.detect import RULE, Rule
 from analysis.history.series import History
@@ -89,7 +89,8 @@ def write_figures(rep: HistoryReport, root: Path) -> dict[str, Path]:
     """Draw the trend figure (PNG + PDF) and its provenance sidecar; returns the paths.
 
     When the sidecar says the figures there were drawn from the same data (:func:`figure_key`)
-    and their bytes still match, they are kept as they are.
+    and their bytes still match, they are kept as they are. Call it holding the history's lock
+    (:func:`analysis.history.store.open_store`): it clears the temp files of a killed drawing.
     """
     h = rep.history
     out = history_figures_dir(root, h.experiment)
@@ -100,6 +101,8 @@ def write_figures(rep: HistoryReport, root: Path) -> dict[str, Path]:
         return kept
     from analysis.plots.trend import StepMark, TrendLine, TrendRequest, panels_of, render_trends
 
+    for ext in ("png", "pdf", "json"):  # what a killed drawing left (callers hold the history lock)
+        clear_stale_temps(out / f"{FIGURE_NAME}.{ext}")
     index = {n.night: i for i, n in enumerate(h.nights)}
     lines = {m: [TrendLine(v, h.levels[v, m]) for v in h.variants if np.isfinite(h.levels[v, m]).any()]
              for m in h.metrics}
