@@ -11,7 +11,8 @@ simulate` of four demo variants for 20 s, then `checkin run`). In one run:
   evaluate            every claim of the check-in (load + four lenses), no file written
   adjudicate          evaluate + CLAIMS.md / claims.jsonl appends + verdicts.json
   render .tex         write_report(pdf=False)
-  compile PDF         write_report(pdf=True) (latexmk, 1-3 pdflatex passes)
+  compile PDF         write_report(pdf=True) (the report's own figures, latexmk, 1-3 pdflatex passes)
+  latexmk only        compile_pdf of the written report.tex (the TeX engine alone)
   place (first)       into an empty copy of the repository wiki (writes pages, assets, sidecars)
   place (again)       the same check-in again: reads and compares, writes nothing
   wiki-check          check_wiki on the placed wiki
@@ -33,9 +34,10 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from benchutil import median_time as median_s  # noqa: E402
+
 from analysis.contract.folder import load_checkin  # noqa: E402
 from analysis.report.claims import adjudicate, bootstrap_ci, evaluate  # noqa: E402
-from analysis.report.latex import write_report  # noqa: E402
+from analysis.report.latex import compile_pdf, write_report  # noqa: E402
 from analysis.report.placer import place  # noqa: E402
 from analysis.report.wiki_check import check_wiki  # noqa: E402
 
@@ -72,6 +74,7 @@ def main() -> int:
     ap.add_argument("--checkin", type=Path)
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--resamples", type=int, default=2000)
+    ap.add_argument("--compile-repeats", type=int, default=3, help="repeats of the PDF compile (median)")
     args = ap.parse_args()
     folder = args.checkin or make_checkin()
     rows: list[tuple[str, float, str, str]] = []
@@ -91,13 +94,16 @@ def main() -> int:
     rows.append(("evaluate (all claims)", median_s(lambda: evaluate(checkin), args.repeats) * 1e3, "-", "-"))
     with tempfile.TemporaryDirectory() as tmp:
         # adjudicate appends to the day's ledgers: run it on a copy of the day folder
-        day = Path(tmp) / "logs" / checkin.day_dir.name
-        shutil.copytree(checkin.day_dir, day)
-        copy = day / folder.relative_to(checkin.day_dir)
+        day = Path(tmp) / "logs" / checkin.ledger_dir.name
+        shutil.copytree(checkin.ledger_dir, day)
+        copy = day / folder.resolve().relative_to(checkin.ledger_dir.resolve())
         rows.append(("adjudicate (+ ledgers, verdicts.json)", median_s(lambda: adjudicate(copy), args.repeats) * 1e3, "-", "-"))
         rows.append(("render report.tex", median_s(lambda: write_report(copy, pdf=False), args.repeats) * 1e3, "-", "-"))
         if shutil.which("latexmk"):
-            rows.append(("compile report.pdf (latexmk)", median_s(lambda: write_report(copy, pdf=True), min(3, args.repeats)) * 1e3, "-", "-"))
+            rows.append(("write + compile report.pdf (write_report)", median_s(lambda: write_report(copy, pdf=True), args.compile_repeats) * 1e3, "-", "-"))
+            tex = write_report(copy, pdf=False).tex_path
+            assets = sorted(p for p in tex.parent.glob("*.pdf") if p.name != "report.pdf")
+            rows.append(("latexmk only (compile_pdf of report.tex)", median_s(lambda: compile_pdf(tex, assets), args.compile_repeats) * 1e3, "-", "-"))
         wiki = Path(tmp) / "wiki"
 
         def fresh_place() -> None:

@@ -47,7 +47,9 @@ class Outcome:
 
 
 def _env(extra: Mapping[str, str] | None) -> dict[str, str]:
-    env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONDONTWRITEBYTECODE": "1"}
+    # this checkout's package first: a shared venv may have another worktree installed
+    path = os.pathsep.join(p for p in (str(HERE.parents[1]), os.environ.get("PYTHONPATH", "")) if p)
+    env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONDONTWRITEBYTECODE": "1", "PYTHONPATH": path}
     env.pop("BREVE_KILL_AFTER", None)
     env.update(extra or {})
     return env
@@ -112,7 +114,7 @@ def is_hidden(rel: Path) -> bool:
 def snapshot(root: Path) -> dict[str, bytes]:
     """Every regular file under ``root`` that is not hidden, relative path -> bytes."""
     out: dict[str, bytes] = {}
-    for dirpath, dirnames, filenames in os.walk(root):
+    for dirpath, _dirnames, filenames in os.walk(root):
         for name in filenames:
             p = Path(dirpath) / name
             rel = p.relative_to(root)

@@ -13,31 +13,67 @@ done again) and nothing is evicted.
 """
 from __future__ import annotations
 
+import base64
+import binascii
 import contextlib
 import json
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from importlib.metadata import version
 from pathlib import Path
 
+import numpy as np
+
+from analysis.checkin.orchestrator.overlays import zoomed
 from analysis.checkin.runwork import WORK_VERSION, RunResult
 from analysis.contract.layout import figures_cache, results_cache
 from analysis.contract.records import ContractError, FigureRecord
 from analysis.fsutil import OutputError, atomic_write_bytes, atomic_write_text
+from analysis.plots.envelope import Envelope
 from analysis.provenance import sha256_bytes, tool_version
 from analysis.schema.template import Template
 
 #: Bump when the figures drawn from the same results change: it keys the figure cache.
-FIGURES_VERSION = "3"
+FIGURES_VERSION = "4"
 
 
 def _digest(parts: object) -> str:
     return sha256_bytes(json.dumps(parts, sort_keys=True, default=str).encode())[:40]
 
 
-def result_key(log_sha256: str, template: Template, decoder: str, robot_sha256: str | None = None) -> str:
-    """What one run's result depends on (see the module docstring); ``robot_sha256``: the URDF
-    the witnesses are recomputed with."""
-    return _digest([log_sha256, template.run_sections(), tool_version(), WORK_VERSION, decoder, robot_sha256])
+def run_key_base(template: Template, decoder: str, robot_sha256: str | None = None) -> str:
+    """What every run's result depends on besides its log (see the module docstring): computed
+    once per check-in; ``robot_sha256``: the URDF of a template that recomputes witnesses."""
+    return _digest([template.run_sections(), tool_version(), WORK_VERSION, decoder, robot_sha256])
+
+
+def result_key(log_sha256: str, base: str) -> str:
+    """One run's result key: its log's sha256 and the check-in's :func:`run_key_base`."""
+    return _digest([log_sha256, base])
+
+
+def _packed(result: RunResult, key: str) -> bytes:
+    """The cache entry of ``result``: JSON, with the traces' float64 arrays as base64 (exact,
+    NaN and inf kept, and a fraction of the time to parse that lists of numbers take)."""
+    def b64(a: np.ndarray) -> str:
+        return base64.b64encode(np.ascontiguousarray(a, dtype="<f8").tobytes()).decode()
+
+    data = {**result.to_dict(), "key": key}
+    data["series"] = {k: {"t_s": b64(e.t_s), "y": b64(e.y), "lo": b64(e.lo), "hi": b64(e.hi)}
+                      for k, e in result.series.items()}
+    return json.dumps(data).encode()
+
+
+def _unpacked(raw: bytes, key: str) -> RunResult | None:
+    def arr(text: str) -> np.ndarray:
+        return np.frombuffer(base64.b64decode(text), dtype="<f8")
+
+    data = json.loads(raw)
+    if not isinstance(data, dict) or data.get("key") != key:
+        return None
+    packed = data.pop("series")
+    series = {k: Envelope(arr(v["t_s"]), arr(v["y"]), arr(v["lo"]), arr(v["hi"])) for k, v in packed.items()}
+    return replace(RunResult.from_dict({**data, "series": {}}), series=series)
 
 
 class ResultCache:
@@ -50,11 +86,8 @@ class ResultCache:
         if self.root is None:
             return None
         try:
-            data = json.loads((self.root / f"{key}.json").read_text())
-            if not isinstance(data, dict) or data.get("key") != key:
-                return None
-            return RunResult.from_dict(data)
-        except (OSError, ValueError, KeyError, TypeError, ContractError):
+            return _unpacked((self.root / f"{key}.json").read_bytes(), key)
+        except (OSError, ValueError, KeyError, TypeError, binascii.Error, ContractError):
             return None  # missing, half-written or from another version: recompute
 
     def put(self, key: str, result: RunResult) -> None:
@@ -62,14 +95,16 @@ class ResultCache:
         if self.root is None or result.run.status == "failed":
             return
         with contextlib.suppress(OutputError):
-            atomic_write_text(self.root / f"{key}.json", json.dumps({**result.to_dict(), "key": key}))
+            atomic_write_bytes(self.root / f"{key}.json", _packed(result, key))
 
 
 def figures_key(template: Template, results: Sequence[RunResult], keys: dict[str, str]) -> str:
     """What the overlays are drawn from: the template's figure sections, each run's result key
-    with the names and regime the figures print, the versions of this tool and matplotlib."""
+    with the names and regime the figures print, the figures zoomed for the claims, the versions
+    of this tool and matplotlib."""
     runs = [[keys.get(r.run.log), r.run.run, r.run.variant, r.run.regime, r.run.status] for r in results]
-    return _digest([FIGURES_VERSION, tool_version(), version("matplotlib"), template.figure_sections(), runs])
+    return _digest([FIGURES_VERSION, tool_version(), version("matplotlib"), template.figure_sections(), zoomed(template),
+                    runs])
 
 
 Draw = Callable[[Path], list[FigureRecord]]
@@ -90,6 +125,8 @@ def figures_cached(draw: Draw, folder: Path, cache: Path | None, key: str) -> li
         copies: dict[Path, bytes] = {}
         for fig in listed:
             for rel, want in ((fig.png, fig.sha256_png), (fig.pdf, fig.sha256_pdf)):
+                if rel is None:
+                    continue
                 data = (entry / Path(rel).name).read_bytes()
                 if sha256_bytes(data) != want:
                     raise ValueError(f"{entry}: {rel} does not match its hash")
@@ -98,7 +135,7 @@ def figures_cached(draw: Draw, folder: Path, cache: Path | None, key: str) -> li
         figures = draw(folder)
         with contextlib.suppress(OutputError, OSError):
             for fig in figures:
-                for rel in (fig.png, fig.pdf):
+                for rel in (r for r in (fig.png, fig.pdf) if r is not None):
                     atomic_write_bytes(entry / Path(rel).name, (folder / Path(rel).name).read_bytes())
             atomic_write_text(entry / "figures.json", json.dumps([f.to_dict() for f in figures]))  # last: marks it whole
         return figures

@@ -16,16 +16,25 @@ import io
 import json
 import shutil
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-from analysis.contract.folder import flat_row, metrics_document, runs_document
-from analysis.contract.layout import CHECKIN_LOCK, CheckinPaths, day_dir, new_checkin_dir, run_dir
-from analysis.contract.records import Manifest, MetricRecord, RunRecord
+from analysis.contract.folder import distributions_document, flat_row, metrics_document, runs_document
+from analysis.contract.layout import CHECKIN_ID_RE, CHECKIN_LOCK, CheckinPaths, day_dir, new_checkin_dir, run_dir
+from analysis.contract.records import DistributionRecord, Json, Manifest, MetricRecord, RunRecord
 from analysis.errors import CheckinError
-from analysis.fsutil import DIR_MODE, OutputError, atomic_write_bytes, atomic_write_text, confined, file_lock, replace_dir
+from analysis.fsutil import (
+    DIR_MODE,
+    OutputError,
+    atomic_write_bytes,
+    atomic_write_text,
+    confined,
+    file_lock,
+    replace_dir,
+    try_lock,
+)
 
 
 class OutputsError(CheckinError):
@@ -63,6 +72,8 @@ def destination(root: Path, experiment: str, when: datetime, out: Path | None) -
             dated = True
         stack.enter_context(file_lock(final.parent / f".{final.name}.lock"))
         _clear_stale(final)
+        if dated:
+            _clear_abandoned(final.parent, final)
         checkin_id = final.name if dated else _undated_id(when)
         yield Destination(final, checkin_id, dated, day)
 
@@ -79,6 +90,19 @@ def _clear_stale(final: Path) -> None:
     for p in final.parent.glob(f".{globmod.escape(final.name)}.*"):
         if p.is_dir() and not p.is_symlink():
             shutil.rmtree(p, ignore_errors=True)
+
+
+def _clear_abandoned(run: Path, final: Path) -> None:
+    """Remove the staging and swapped-out folders that check-ins of other minutes, killed, left
+    in the dated run folder ``run`` (the tool's own): each only while its check-in's lock is
+    ours, so a live check-in of another minute keeps its staging folder."""
+    for p in run.glob(".checkin_*.*"):
+        name = p.name[1:].split(".", 1)[0]
+        if name == final.name or not CHECKIN_ID_RE.match(name) or not p.is_dir() or p.is_symlink():
+            continue
+        with try_lock(run / f".{name}.lock") as ours:
+            if ours:
+                shutil.rmtree(p, ignore_errors=True)
 
 
 @contextlib.contextmanager
@@ -102,11 +126,22 @@ def staged(final: Path) -> Iterator[CheckinPaths]:
         raise
 
 
+def _one_per_line(doc: Mapping[str, Json], key: str) -> str:
+    """``doc`` as JSON with each item of its list ``key`` on a line of its own: as readable as an
+    indented file and written by json's C encoder (an indented dump is pure Python: ten times
+    slower at a campaign's 5,000 records)."""
+    head = json.dumps({k: v for k, v in doc.items() if k != key})[:-1]
+    items = doc[key]
+    assert isinstance(items, list)
+    body = ",\n".join(json.dumps(x) for x in items)
+    return f'{head}{", " if len(doc) > 1 else ""}"{key}": [\n{body}\n]}}\n'
+
+
 def write_tables(paths: CheckinPaths, records: Sequence[MetricRecord], regime_keys: Sequence[str]) -> None:
     """metrics.json, and the same records flat as metrics.csv and metrics.parquet."""
     import pandas as pd
 
-    atomic_write_text(paths.metrics_json, json.dumps(metrics_document(records, regime_keys), indent=1))
+    atomic_write_text(paths.metrics_json, _one_per_line(metrics_document(records, regime_keys), "records"))
     columns = list(flat_row(records[0], regime_keys)) if records else []
     df = pd.DataFrame.from_records([flat_row(r, regime_keys) for r in records], columns=columns or None)
     atomic_write_text(paths.metrics_csv, df.to_csv(index=False))
@@ -118,7 +153,11 @@ def write_tables(paths: CheckinPaths, records: Sequence[MetricRecord], regime_ke
 
 
 def write_runs(paths: CheckinPaths, runs: Sequence[RunRecord]) -> None:
-    atomic_write_text(paths.runs_json, json.dumps(runs_document(runs), indent=1))
+    atomic_write_text(paths.runs_json, _one_per_line(runs_document(runs), "runs"))
+
+
+def write_distributions(paths: CheckinPaths, records: Sequence[DistributionRecord]) -> None:
+    atomic_write_text(paths.distributions_json, json.dumps(distributions_document(records), separators=(",", ":")))
 
 
 def write_manifest(paths: CheckinPaths, manifest: Manifest) -> None:
