@@ -14,9 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from analysis.contract.folder import Checkin
-from analysis.errors import CheckinError
 from analysis.provenance import sha256_file
-from analysis.schema.template import load_template
 
 #: gate operator -> the direction a gate says is safer
 _GATE_BETTER = {"<=": "lower", "<": "lower", ">=": "higher", ">": "higher"}
@@ -32,24 +30,21 @@ def params_json(params: Mapping[str, Any]) -> str:
 
 
 def better_directions(checkin: Checkin) -> dict[str, str]:
-    """Metric -> ``lower`` / ``higher``: the direction the check-in's claims call better (a
-    claimed improvement's direction; a gate ``<=``/``<`` says lower is safer, ``>=``/``>``
-    higher). A metric the claims disagree on, or that no claim names, has no entry. Claims
-    that cannot be read give no direction (the adjudication reports them)."""
-    paths = checkin.paths
-    copy = paths.claims_copy
-    try:
-        template = load_template(paths.template_copy, claims_file=copy if copy.is_file() else None)
-    except CheckinError:
-        return {}
-    seen: dict[str, set[str]] = {}
-    for claim in template.claims:
-        for imp in claim.improves:
-            seen.setdefault(imp.metric, set()).add(imp.direction)
-        for gate in claim.gates:
+    """Metric -> ``lower`` / ``higher``: which way is better, by the rule the report colours its
+    changes with (``analysis.report.latex.directions``): the metric's own ``direction`` in the
+    template, else the first recorded verdict whose claim improves it (its direction), else the
+    first that gates it (``<=`` / ``<`` lower, ``>=`` / ``>`` higher). No entry: nothing says."""
+    out: dict[str, str] = {}
+    verdicts = checkin.verdicts or ()
+    for v in verdicts:
+        for imp in v.improvements:
+            out.setdefault(imp.metric, imp.direction)
+    for v in verdicts:
+        for gate in v.gates:
             if gate.op in _GATE_BETTER:
-                seen.setdefault(gate.metric, set()).add(_GATE_BETTER[gate.op])
-    return {m: next(iter(d)) for m, d in sorted(seen.items()) if len(d) == 1}
+                out.setdefault(gate.metric, _GATE_BETTER[gate.op])
+    out.update({m.name: m.direction for m in checkin.manifest.metrics if m.direction})
+    return out
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from collections.abc import Mapping, Sequence
 from datetime import date, datetime
 from pathlib import Path
 
-from analysis.contract.folder import metrics_document, runs_document
+from analysis.contract.folder import distributions_document, metrics_document, runs_document
 from analysis.contract.layout import CheckinPaths, clock_slot, run_dir
 from analysis.contract.records import CacheUse, FileRef, LogEntry, Manifest, MetricRecord, RunRecord
 
@@ -50,6 +50,7 @@ def write_checkin(root: Path, night: str, runs: Mapping[str, Runs], *, experimen
                         problems=("a run failed",) if partial else ())
     paths.metrics_json.write_text(json.dumps(metrics_document(metric_records, ["mode"])))
     paths.runs_json.write_text(json.dumps(runs_document(run_records)))
+    paths.distributions_json.write_text(json.dumps(distributions_document([])))
     if template_text is not None:
         paths.template_copy.write_text(template_text)
     paths.manifest.write_text(json.dumps(manifest.to_dict()))

@@ -23,10 +23,10 @@ NIGHTS = [f"2026-02-{d:02d}" for d in range(1, 12)]
 CHANGE_AT = 6                                    # the seventh night, 2026-02-07
 KEY = "controller.base.gamma_regularization.floor"
 EXPERIMENT = "demo_inspection"
-#: the better direction of each summary metric, as the demo template's claims state it (improves:
-#: pe_median lower; gates <=: s_min_J_frac_below, reach_p99, z_b_p99; gates >=: s_min_J_min, coverage)
-BETTER = {"pe_median": "lower", "s_min_J_frac_below": "lower", "reach_p99": "lower", "z_b_p99": "lower",
-          "s_min_J_min": "higher", "coverage": "higher"}
+#: the better direction of each summary metric as the demo template states it: the metrics' own
+#: `direction`, and for reach_p99 (which has none) its claims' gate `reach_p99 <= 0.45`
+BETTER = {"pe_p99": "lower", "pe_median": "lower", "s_min_J_min": "higher", "s_min_J_frac_below": "lower",
+          "s_min_G_min": "higher", "reach_p99": "lower", "coverage": "higher", "z_b_p99": "lower"}
 WIKI_PAGE = """# Onset floor
 
 <!-- evidence:begin id=floor metrics=pe_median,pe_p99 variants=incumbent,low_onset experiment=demo_inspection -->
@@ -150,7 +150,7 @@ def test_the_report_and_the_wiki_show_the_step(sequence: dict) -> None:
     folder = sequence["folders"][CHANGE_AT]
     report = next(folder.parent.glob("reports/run_*"))
     tex = (report / "report.tex").read_text()
-    page1 = tex.split("\\section{Mission and variants}")[0]
+    page1 = tex.split("\\paragraph{Headline numbers}")[0]
     assert "step(s) on this night" in page1 and "Since last night" in page1
     assert tex_escape(f"{KEY} 0.05 -> 0.02") in page1  # every string through the report's escaping
     if shutil.which("latexmk"):

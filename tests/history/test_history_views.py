@@ -36,9 +36,9 @@ def test_the_report_escapes_the_history_and_shows_it_first(tmp_path: Path) -> No
     result = write_report(folder, pdf=False)
     tex = result.tex_path.read_text()
     assert "\\input{/etc/passwd}" not in tex and "}{\\end{document}" not in tex
-    page1 = tex.split("\\section{Mission and variants}")[0]
+    page1 = tex.split("\\paragraph{Headline numbers}")[0]
     assert tex_escape(f"{HOSTILE_KEY} 0.5 -> {HOSTILE_VALUE}") in page1
-    assert "\\textbf{regression}" in page1 and "$+50.0$\\%" in page1  # 2 -> 3, the note's numbers
+    assert "\\textbf{regression}" in page1 and "$+50.0$\\,\\%" in page1  # 2 -> 3, the note's numbers
     ctx = tex_context(checkin)
     assert ctx is not None and ctx["since"][0]["rows"][0]["cells"][1]["change"] == "$\\pm0$"
 
