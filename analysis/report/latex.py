@@ -37,6 +37,7 @@ from analysis.plots.distribution import draw as draw_distribution
 from analysis.plots.overlay import save
 from analysis.plots.text import short_name
 from analysis.provenance import stamp
+from analysis.report import history_view
 from analysis.report.claims import evaluate
 from analysis.report.distributions import distribution_figure, zooms
 from analysis.report.render import (
@@ -519,6 +520,7 @@ def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
             assets.append(dest)
         context = build_context(checkin, verdicts, recorded, placed)
         context["claims_error"] = claims_error
+        context["history"] = history_view.tex_context(checkin)  # page 1: report_history.tex.j2 (issue 14)
         tex = render(tex_environment(), "report.tex.j2", **context)
         tex_path = out_dir / "report.tex"
         if not pdf:
