@@ -46,7 +46,7 @@ from analysis.schema.reducers import reduce
 from analysis.schema.template import MetricSpec, RunsSpec, Template, load_template
 
 #: Bump when what process_run computes changes: it keys the result cache.
-WORK_VERSION = "5"
+WORK_VERSION = "6"
 #: How the status of a metric record whose window selected nothing in its run begins.
 EMPTY_WINDOW = "empty window: "
 
