@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 import faultkit
+
 from analysis.contract.layout import history_db
 from analysis.history.store import open_store, rebuild, table_contents
 from analysis.provenance import REPO_ROOT

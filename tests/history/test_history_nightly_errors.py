@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import pytest
+from history_synth import write_checkin
 
 from analysis.cli import main as cli_main
 from analysis.contract.history import load_history
@@ -14,7 +15,6 @@ from analysis.contract.layout import history_db
 from analysis.demo.nights import simulate_nights
 from analysis.history.night import append
 from analysis.history.store import HistoryError
-from history_synth import write_checkin
 
 PAGE = "# P\n\n<!-- evidence:begin id=p metrics=pe_median variants=incumbent,low_onset -->\n<!-- evidence:end -->\n"
 

@@ -7,12 +7,12 @@ import math
 from pathlib import Path
 
 import pytest
+from history_synth import write_checkin
 
 from analysis.cli import main as cli_main
 from analysis.contract.layout import history_db
 from analysis.history import series
 from analysis.history.store import STORE_VERSION, HistoryError, open_store, rebuild, table_contents
-from history_synth import write_checkin
 
 
 def _night(i: int) -> str:

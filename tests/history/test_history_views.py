@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from history_synth import write_checkin
+
 from analysis.contract.folder import load_checkin
 from analysis.contract.history import Change, HistoryNote, MetricDelta, Step, history_document, load_history
 from analysis.report.history_view import md_context, tex_context
 from analysis.report.latex import write_report
 from analysis.report.render import tex_escape
-from history_synth import write_checkin
 
 HOSTILE_KEY = "ctl.gain\\input{/etc/passwd}$%_#"
 HOSTILE_VALUE = "}{\\end{document}"
