@@ -76,6 +76,15 @@ def subset(base: Path, name: str, k: int) -> Path:
     return sub
 
 
+def read_through(folder: Path) -> None:
+    """Read every log of ``folder`` once (into the page cache): 1.3 GB at campaign scale, which a
+    first timed check-in would otherwise read from disk and the later modes from memory."""
+    for p in find_logs(folder, "*.mcap").logs:
+        with p.open("rb") as fh:
+            while fh.read(1 << 24):
+                pass
+
+
 def subset_runs(base: Path, name: str, seed: int = 0) -> Path:
     """A folder of hard links to one seed's log of every variant of ``base`` (``*_s<seed>.mcap``)."""
     sub = DATA / name
@@ -216,6 +225,7 @@ def main() -> None:
     if args.campaign:
         logs = logs_for("campaign_9x20x240", duration=240.0, seeds=20)
         timed_checkin(subset_runs(logs, "campaign_warmup"), False, args.jobs)  # warm-up: one seed of each variant
+        read_through(logs)  # every log in the page cache, so the first timed mode reads no more from disk than the others
         print_trio("campaign scale, 9 variants x 20 seeds x 240 s at 50 Hz", len(find_logs(logs, "*.mcap").logs),
                    trio(logs, args.repeats, args.jobs, stage=False))
         print(f"\nload average at end {' '.join(f'{x:.2f}' for x in os.getloadavg())}")

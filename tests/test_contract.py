@@ -186,6 +186,10 @@ def test_a_version_2_checkin_reads_without_distributions_and_version_1_is_refuse
     (lambda d: d["records"][0].update(quantiles=[0.2, 0.1] + [0.3] * (len(QUANTILE_LEVELS) - 2)), "not in increasing order"),
     (lambda d: d["records"][0].update(quantiles=[0.1, 0.2]), f"2 values for {len(QUANTILE_LEVELS)} levels"),
     (lambda d: d["records"][0].update(quantiles=[None] * len(QUANTILE_LEVELS)), "expected finite numbers"),
+    (lambda d: d["records"][0].update(quantiles=[True] * len(QUANTILE_LEVELS)), "expected finite numbers"),
+    (lambda d: d["records"][0].update(quantiles=["0.1"] * len(QUANTILE_LEVELS)), "expected finite numbers"),
+    (lambda d: d["records"][0].update(quantiles=[0.1] * (len(QUANTILE_LEVELS) - 1) + [float("nan")]), "expected finite numbers"),
+    (lambda d: d["records"][0].update(quantiles=[0.1] * (len(QUANTILE_LEVELS) - 1) + [0.05]), "not in increasing order"),
     (lambda d: d.update(levels=[0.5, 0.1]), "levels: expected increasing probabilities"),
     (lambda d: d["records"][0].pop("signal"), "missing key 'signal'"),
 ])

@@ -16,6 +16,7 @@ Version 2 had no ``distributions.json`` and no figure captions, headline or zoom
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal, TypeVar, cast
@@ -455,15 +456,16 @@ class DistributionRecord:
     def from_dict(cls, data: Any, where: str = "distribution", levels: int | None = None) -> DistributionRecord:
         d = _Doc(data, where)
         q = d.items("quantiles")
-        if not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in q):
+        # map over builtins, not a generator per value: a warm check-in of 180 runs reads ~270k
+        if not {type(x) for x in q} <= {int, float} or not all(map(math.isfinite, q)):  # type(): a bool is no number
             raise ContractError(f"{where}.quantiles: expected finite numbers")
         if q and levels is not None and len(q) != levels:
             raise ContractError(f"{where}.quantiles: {len(q)} values for {levels} levels")
-        if any(b < a for a, b in zip(q, q[1:], strict=False)):
+        if any(map(operator.gt, q, q[1:])):
             raise ContractError(f"{where}.quantiles: not in increasing order")
         return cls(run=d.text("run"), variant=d.text("variant"), seed=d.seed("seed"), regime=d.text_map("regime"),
                    signal=d.text("signal"), window=d.text("window"), unit=d.text("unit"), n=d.integer("n"),
-                   n_nonfinite=d.integer("n_nonfinite"), quantiles=tuple(float(x) for x in q))
+                   n_nonfinite=d.integer("n_nonfinite"), quantiles=tuple(map(float, q)))
 
 
 @dataclass(frozen=True)

@@ -58,7 +58,7 @@ def _packed(result: RunResult, key: str) -> bytes:
     def b64(a: np.ndarray) -> str:
         return base64.b64encode(np.ascontiguousarray(a, dtype="<f8").tobytes()).decode()
 
-    data = {**result.to_dict(), "key": key}
+    data = {**replace(result, series={}).to_dict(), "key": key}  # the traces go as base64 below, not as lists
     data["series"] = {k: {"t_s": b64(e.t_s), "y": b64(e.y), "lo": b64(e.lo), "hi": b64(e.hi)}
                       for k, e in result.series.items()}
     return json.dumps(data).encode()
