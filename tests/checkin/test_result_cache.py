@@ -66,3 +66,56 @@ def test_edits_that_a_run_reads_recompute_every_result(two_logs: Path, tmp_path:
     assert changed and all(metric == "s_min_J_frac_below" for _, metric in changed)
     (rec,) = {r.params["floor"] for r in second.records if r.metric == "s_min_J_frac_below"}
     assert rec == 0.02
+
+
+def test_an_entry_reads_back_exactly_and_a_malformed_one_is_a_miss(two_logs: Path, tmp_path: Path) -> None:
+    """A cached run equals the computed one to the bit (traces with NaN gaps included); its traces
+    decode when first drawn; an entry whose traces are not what was written recomputes the run."""
+    import base64
+
+    import numpy as np
+    import orjson
+
+    from analysis.checkin.orchestrator.caches import CacheEntryError, ResultCache
+    from analysis.checkin.runwork import process_run
+    from analysis.plots.envelope import Envelope
+
+    result = process_run(str(two_logs / "low_onset.mcap"), template_path=str(DEMO_TEMPLATE))
+    name = next(iter(result.series))
+    gap = result.series[name]
+    y = gap.y.copy()
+    y[3] = np.nan
+    result = replace_series(result, {**result.series, name: Envelope(gap.t_s, y, gap.lo, gap.hi)})
+    store = ResultCache(tmp_path / "cache")
+    store.put("k", result)
+    back = store.get("k")
+    assert back is not None and back.records == result.records and back.run == result.run
+    assert back.distributions == result.distributions and back.spans == result.spans
+    assert back.series._decoded == {}  # nothing decoded before a figure asks
+    for k, e in result.series.items():
+        for part in ("t_s", "y", "lo", "hi"):
+            assert np.array_equal(getattr(back.series[k], part), getattr(e, part), equal_nan=True)
+    assert np.isnan(back.series[name].y[3])
+    entry = tmp_path / "cache" / "results" / "k.json"
+    raw = orjson.loads(entry.read_bytes())
+    assert store.get("other key") is None  # another key's file
+    for bad in ({**raw, "series": {name: {"t_s": "AAAA"}}},  # a part missing
+                {**raw, "series": {name: {**raw["series"][name], "y": 3}}},  # not base64 text
+                {**raw, "series": []}):  # not a mapping
+        entry.write_bytes(orjson.dumps(bad))
+        assert store.get("k") is None
+    short = {**raw["series"][name], "y": base64.b64encode(np.zeros(2).tobytes()).decode()}
+    entry.write_bytes(orjson.dumps({**raw, "series": {name: short}}))
+    assert store.get("k") is None  # arrays of different lengths, from the text's lengths alone
+    y_text = raw["series"][name]["y"]
+    entry.write_bytes(orjson.dumps({**raw, "series": {name: {**raw["series"][name], "y": "!" + y_text[1:]}}}))
+    damaged = store.get("k")
+    assert damaged is not None  # read as whole: the text is decoded only when drawn...
+    with pytest.raises(CacheEntryError, match=r"k\.json: damaged result cache entry .*--no-cache"):
+        damaged.series[name]  # ...and is then one clear error naming the entry
+
+
+def replace_series(result, series):
+    from dataclasses import replace
+
+    return replace(result, series=series)

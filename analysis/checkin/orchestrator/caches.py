@@ -17,21 +17,27 @@ import base64
 import binascii
 import contextlib
 import json
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import replace
 from importlib.metadata import version
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import orjson
 
 from analysis.checkin.orchestrator.overlays import zoomed
 from analysis.checkin.runwork import WORK_VERSION, RunResult
 from analysis.contract.layout import figures_cache, results_cache
 from analysis.contract.records import ContractError, FigureRecord
+from analysis.errors import CheckinError
 from analysis.fsutil import OutputError, atomic_write_bytes, atomic_write_text
 from analysis.plots.envelope import Envelope
 from analysis.provenance import sha256_bytes, tool_version
 from analysis.schema.template import Template
+
+#: numpy scalars written as the numbers they are
+_NUMPY = orjson.OPT_SERIALIZE_NUMPY
 
 #: Bump when the figures drawn from the same results change: it keys the figure cache.
 FIGURES_VERSION = "4"
@@ -61,18 +67,62 @@ def _packed(result: RunResult, key: str) -> bytes:
     data = {**replace(result, series={}).to_dict(), "key": key}  # the traces go as base64 below, not as lists
     data["series"] = {k: {"t_s": b64(e.t_s), "y": b64(e.y), "lo": b64(e.lo), "hi": b64(e.hi)}
                       for k, e in result.series.items()}
-    return json.dumps(data).encode()
+    return orjson.dumps(data, option=_NUMPY)
 
 
-def _unpacked(raw: bytes, key: str) -> RunResult | None:
-    def arr(text: str) -> np.ndarray:
-        return np.frombuffer(base64.b64decode(text), dtype="<f8")
+class _PackedSeries(Mapping[str, Envelope]):
+    """A cached run's traces, decoded from base64 when a figure is drawn from them: a check-in
+    whose figures come from the figure cache never decodes them (0.1 s of a 0.8 s warm
+    check-in at 180 runs). The shape is checked when the entry is read, so a malformed entry is
+    a miss; text that is not base64 is found when decoded, and is then one clear error."""
 
-    data = json.loads(raw)
+    def __init__(self, packed: Any, where: Path) -> None:
+        if not isinstance(packed, dict):
+            raise ValueError("series: not a mapping")
+        for name, parts in packed.items():
+            if not (isinstance(parts, dict) and all(isinstance(parts.get(k), str) for k in _PARTS)):
+                raise ValueError(f"series {name!r}: malformed")
+            if len({_b64_len(parts[k]) for k in _PARTS}) != 1 or _b64_len(parts["y"]) % 8:
+                raise ValueError(f"series {name!r}: arrays of different lengths")
+        self._packed: dict[str, dict[str, str]] = packed
+        self._where = where
+        self._decoded: dict[str, Envelope] = {}
+
+    def __getitem__(self, name: str) -> Envelope:
+        if name not in self._decoded:
+            try:
+                arrays = [np.frombuffer(base64.b64decode(self._packed[name][k], validate=True), dtype="<f8")
+                          for k in _PARTS]
+            except (binascii.Error, ValueError) as err:
+                raise CacheEntryError(f"{self._where}: damaged result cache entry (trace {name!r}: {err}); "
+                                      "delete it, or run with --no-cache") from err
+            self._decoded[name] = Envelope(*arrays)
+        return self._decoded[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._packed)
+
+    def __len__(self) -> int:
+        return len(self._packed)
+
+
+_PARTS = ("t_s", "y", "lo", "hi")
+
+
+def _b64_len(text: str) -> int:
+    """The byte length ``text`` decodes to (padded base64, as :func:`_packed` writes it)."""
+    return len(text) // 4 * 3 - text[-2:].count("=") if text else 0
+
+
+class CacheEntryError(CheckinError):
+    """A result cache entry that read as whole turned out damaged when its traces were decoded."""
+
+
+def _unpacked(raw: bytes, key: str, where: Path) -> RunResult | None:
+    data = orjson.loads(raw)
     if not isinstance(data, dict) or data.get("key") != key:
         return None
-    packed = data.pop("series")
-    series = {k: Envelope(arr(v["t_s"]), arr(v["y"]), arr(v["lo"]), arr(v["hi"])) for k, v in packed.items()}
+    series = _PackedSeries(data.pop("series"), where)
     return replace(RunResult.from_dict({**data, "series": {}}), series=series)
 
 
@@ -86,8 +136,9 @@ class ResultCache:
         if self.root is None:
             return None
         try:
-            return _unpacked((self.root / f"{key}.json").read_bytes(), key)
-        except (OSError, ValueError, KeyError, TypeError, binascii.Error, ContractError):
+            entry = self.root / f"{key}.json"
+            return _unpacked(entry.read_bytes(), key, entry)
+        except (OSError, ValueError, KeyError, TypeError, AttributeError, binascii.Error, ContractError):
             return None  # missing, half-written or from another version: recompute
 
     def put(self, key: str, result: RunResult) -> None:

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
+import orjson
+
 from analysis.contract.folder import distributions_document, flat_row, metrics_document, runs_document
 from analysis.contract.layout import CHECKIN_ID_RE, CHECKIN_LOCK, CheckinPaths, day_dir, new_checkin_dir, run_dir
 from analysis.contract.records import DistributionRecord, Json, Manifest, MetricRecord, RunRecord
@@ -126,14 +128,18 @@ def staged(final: Path) -> Iterator[CheckinPaths]:
         raise
 
 
+#: numpy scalars (a reducer's float64) written as the numbers they are, as json wrote them
+_NUMPY = orjson.OPT_SERIALIZE_NUMPY
+
+
 def _one_per_line(doc: Mapping[str, Json], key: str) -> str:
     """``doc`` as JSON with each item of its list ``key`` on a line of its own: as readable as an
-    indented file and written by json's C encoder (an indented dump is pure Python: ten times
+    indented file and written by orjson (an indented dump of json's is pure Python: ten times
     slower at a campaign's 5,000 records)."""
-    head = json.dumps({k: v for k, v in doc.items() if k != key})[:-1]
+    head = orjson.dumps({k: v for k, v in doc.items() if k != key}, option=_NUMPY).decode()[:-1]
     items = doc[key]
     assert isinstance(items, list)
-    body = ",\n".join(json.dumps(x) for x in items)
+    body = ",\n".join(orjson.dumps(x, option=_NUMPY).decode() for x in items)
     return f'{head}{", " if len(doc) > 1 else ""}"{key}": [\n{body}\n]}}\n'
 
 
@@ -157,7 +163,7 @@ def write_runs(paths: CheckinPaths, runs: Sequence[RunRecord]) -> None:
 
 
 def write_distributions(paths: CheckinPaths, records: Sequence[DistributionRecord]) -> None:
-    atomic_write_text(paths.distributions_json, json.dumps(distributions_document(records), separators=(",", ":")))
+    atomic_write_bytes(paths.distributions_json, orjson.dumps(distributions_document(records), option=_NUMPY))
 
 
 def write_manifest(paths: CheckinPaths, manifest: Manifest) -> None:
