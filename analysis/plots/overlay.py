@@ -38,6 +38,26 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 
+
+def _compact_log_formatter() -> Any:
+    """matplotlib's minor log-tick labels, but ``0.06`` rather than ``6 x 10^-2`` for the ticks
+    it labels between decades (it labels them when the axis spans under about two decades):
+    the scientific form is twice as wide and pushed the axis label past the figure's fixed left
+    margin. Decades and values outside 1e-3..1e4 keep matplotlib's label."""
+    import math
+
+    from matplotlib.ticker import LogFormatterSciNotation
+
+    class Compact(LogFormatterSciNotation):
+        def __call__(self, x: float, pos: int | None = None) -> str:
+            label = super().__call__(x, pos)
+            if not label or not 1e-3 <= abs(x) < 1e4:
+                return label
+            exponent = math.log10(abs(x))
+            return label if abs(exponent - round(exponent)) < 1e-9 else f"{x:g}"
+
+    return Compact(labelOnlyBase=False)
+
 def pyplot() -> Any:
     """matplotlib, headless, imported only when something is drawn (per-run workers that only
     thin traces never load it)."""
@@ -275,6 +295,8 @@ def _overlay(req: FigureRequest, styles: dict[str, Style]) -> Figure:
     for (level, _), (colour, ls) in zip(req.hlines, hline_styles, strict=True):
         ax.axhline(level, color=colour, ls=ls, lw=1.3, zorder=6)
     ax.set_yscale(req.yscale)
+    if log:  # a range of under two decades labels its minor ticks: as plain numbers, narrow enough for the margin
+        ax.yaxis.set_minor_formatter(_compact_log_formatter())
     if req.xlim is not None:
         ax.set_xlim(*req.xlim)
         _zoom_ylim(ax, list(bands.values()), req.xlim, log)

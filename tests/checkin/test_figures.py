@@ -101,3 +101,28 @@ def test_render_writes_png_and_pdf_deterministically(tmp_path) -> None:
     assert pdf.read_bytes()[:5] == b"%PDF-"
     assert png.read_bytes() == png2.read_bytes()
     assert pdf.read_bytes() == pdf2.read_bytes()
+
+
+def test_a_log_axis_of_under_two_decades_keeps_its_label_inside_the_figure() -> None:
+    """Between 0.02 and 0.11 matplotlib labels the minor ticks; as 6 x 10^-2 they were wide
+    enough to push the y label past the figure's fixed left margin (cut off in the PDF). They
+    read 0.06 now, decades keep 10^k, and every text lies inside the figure."""
+    t = np.linspace(0, 6, 300)
+    series = tuple(F.Series(v, v, envelope(t, 0.065 + 0.04 * np.cos(t + i) * (1 + 0.05 * i))) for i, v in
+                   enumerate(["incumbent", "low_onset"]))
+    for compact in (False, True):
+        req = F.FigureRequest(name="s_min_J", kind="overlay", title="" if compact else "s_min(J_oplus)",
+                              ylabel="s_min(J_oplus) [-]", yscale="log", series=series, hlines=((0.025, "floor"),),
+                              compact=compact)
+        fig = F.FIGURE_KINDS["overlay"](req, F.assign_styles(["incumbent", "low_onset"], "incumbent"))
+        fig.canvas.draw()  # the texts' places are known once drawn
+        renderer = fig.canvas.get_renderer()
+        minor = [x.get_text() for x in fig.axes[0].get_yticklabels(minor=True) if x.get_text()]
+        assert "0.06" in minor and all("times" not in x for x in minor), minor
+        width, height = fig.get_size_inches()
+        drawn = fig.get_tightbbox(renderer)  # inches: every text drawn (ticks outside the view are not)
+        assert drawn.x0 >= -0.01 and drawn.y0 >= -0.01 and drawn.x1 <= width + 0.01 and drawn.y1 <= height + 0.01, \
+            (compact, drawn, width, height)
+        label = fig.axes[0].yaxis.label.get_window_extent(renderer)
+        assert label.x0 >= 0, (compact, label)
+        F.pyplot().close(fig)

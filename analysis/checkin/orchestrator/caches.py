@@ -40,7 +40,7 @@ from analysis.schema.template import Template
 _NUMPY = orjson.OPT_SERIALIZE_NUMPY
 
 #: Bump when the figures drawn from the same results change: it keys the figure cache.
-FIGURES_VERSION = "4"
+FIGURES_VERSION = "5"
 
 
 def _digest(parts: object) -> str:
