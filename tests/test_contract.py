@@ -199,3 +199,22 @@ def test_malformed_distributions_are_one_clear_error(tmp_path: Path, edit, messa
     with pytest.raises(ContractError, match=message) as err:
         parse_distributions(doc, tmp_path / "distributions.json")
     assert "distributions.json" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_better_directions_the_metric_then_the_first_improving_claim_then_the_first_gate() -> None:
+    """One rule for the report's colours and the history's steps (analysis.contract.folder)."""
+    from types import SimpleNamespace as NS
+
+    from analysis.contract.folder import better_directions
+
+    metrics = (NS(name="own", direction="higher"), NS(name="free", direction=None))
+    checkin = NS(manifest=NS(metrics=metrics), verdicts=None)
+    first = NS(improvements=(NS(metric="pe", direction="lower"), NS(metric="own", direction="lower")),
+               gates=(NS(op=">=", metric="pe", value=0.1), NS(op="<=", metric="frac", value=0.05),
+                      NS(op="==", metric="odd", value=1)))
+    second = NS(improvements=(NS(metric="pe", direction="higher"),), gates=(NS(op=">", metric="frac", value=0),))
+    got = better_directions(checkin, [first, second])  # type: ignore[arg-type]
+    assert got == {"own": "higher", "pe": "lower", "frac": "lower"}  # the metric's own beats any claim
+    assert better_directions(checkin) == {"own": "higher"}  # no verdicts recorded: the metrics alone
+    checkin.verdicts = (second,)
+    assert better_directions(checkin) == {"own": "higher", "pe": "higher", "frac": "higher"}  # the recorded ones

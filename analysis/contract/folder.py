@@ -31,6 +31,7 @@ from analysis.contract.records import (
     Manifest,
     MetricRecord,
     RunRecord,
+    Verdict,
 )
 from analysis.provenance import sha256_file
 
@@ -269,6 +270,30 @@ class Checkin:
         """The headline value: mean over the usable runs, None when there is none."""
         vals = self.values(variant, metric, runs)
         return math.fsum(vals) / len(vals) if vals else None
+
+
+
+#: gate operator -> the direction a gate says is safer
+_GATE_BETTER = {"<=": "lower", "<": "lower", ">=": "higher", ">": "higher"}
+
+
+def better_directions(checkin: Checkin, verdicts: Sequence[Verdict] | None = None) -> dict[str, str]:
+    """Metric -> ``lower`` / ``higher``: which way is better. The metric's own ``direction`` in
+    the template, else the first verdict whose claim improves it (its direction), else the first
+    that gates it (``<=`` / ``<`` lower, ``>=`` / ``>`` higher); no entry when nothing says.
+    ``verdicts``: the ones to read (default the check-in's recorded ones). The report colours its
+    changes and the history orients its steps by this one rule."""
+    out: dict[str, str] = {}
+    chosen = (checkin.verdicts or ()) if verdicts is None else verdicts
+    for v in chosen:
+        for imp in v.improvements:
+            out.setdefault(imp.metric, imp.direction)
+    for v in chosen:
+        for gate in v.gates:
+            if gate.op in _GATE_BETTER:
+                out.setdefault(gate.metric, _GATE_BETTER[gate.op])
+    out.update({m.name: m.direction for m in checkin.manifest.metrics if m.direction})
+    return out
 
 
 def resolve_in(base: Path, rel: str | os.PathLike[str], path: Path, what: str) -> Path:

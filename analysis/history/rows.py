@@ -13,11 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from analysis.contract.folder import Checkin
+from analysis.contract.folder import Checkin, better_directions
 from analysis.provenance import sha256_file
-
-#: gate operator -> the direction a gate says is safer
-_GATE_BETTER = {"<=": "lower", "<": "lower", ">=": "higher", ">": "higher"}
 
 
 def regime_text(regime: Mapping[str, str]) -> str:
@@ -28,23 +25,6 @@ def regime_text(regime: Mapping[str, str]) -> str:
 def params_json(params: Mapping[str, Any]) -> str:
     return json.dumps(dict(params), sort_keys=True, separators=(",", ":"), default=str)
 
-
-def better_directions(checkin: Checkin) -> dict[str, str]:
-    """Metric -> ``lower`` / ``higher``: which way is better, by the rule the report colours its
-    changes with (``analysis.report.latex.directions``): the metric's own ``direction`` in the
-    template, else the first recorded verdict whose claim improves it (its direction), else the
-    first that gates it (``<=`` / ``<`` lower, ``>=`` / ``>`` higher). No entry: nothing says."""
-    out: dict[str, str] = {}
-    verdicts = checkin.verdicts or ()
-    for v in verdicts:
-        for imp in v.improvements:
-            out.setdefault(imp.metric, imp.direction)
-    for v in verdicts:
-        for gate in v.gates:
-            if gate.op in _GATE_BETTER:
-                out.setdefault(gate.metric, _GATE_BETTER[gate.op])
-    out.update({m.name: m.direction for m in checkin.manifest.metrics if m.direction})
-    return out
 
 
 @dataclass(frozen=True)

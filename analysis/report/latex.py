@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from analysis.contract.folder import Checkin, load_checkin
+from analysis.contract.folder import Checkin, better_directions, load_checkin
 from analysis.contract.layout import REPORT_LOCK
 from analysis.contract.records import GateResult, Verdict, WitnessSummary
 from analysis.errors import CheckinError
@@ -148,25 +148,6 @@ def _metric_order(checkin: Checkin) -> list[str]:
     return summary + [m for m in names if m not in summary]
 
 
-#: a gate's operator -> the direction it prefers
-_GATE_DIRECTION = {"<=": "lower", "<": "lower", ">=": "higher", ">": "higher"}
-
-
-def directions(checkin: Checkin, verdicts: Sequence[Verdict]) -> dict[str, str]:
-    """metric -> ``lower`` / ``higher`` is better: the metric's own ``direction``, else the
-    first claim that improves it, else the first claim that gates it."""
-    out: dict[str, str] = {}
-    for v in verdicts:
-        for i in v.improvements:
-            out.setdefault(i.metric, i.direction)
-    for v in verdicts:
-        for g in v.gates:
-            if g.op in _GATE_DIRECTION:
-                out.setdefault(g.metric, _GATE_DIRECTION[g.op])
-    out.update({m.name: m.direction for m in checkin.manifest.metrics if m.direction})
-    return out
-
-
 def _coloured_change(value: float | None, ref: float | None, direction: str | None) -> TexSafe:
     """The change against the incumbent, green when it goes the better way, red when not."""
     text = tex_change(value, ref)
@@ -181,7 +162,7 @@ def _headline(checkin: Checkin, verdicts: Sequence[Verdict], names: Names) -> di
     the value (one notation per column) and, below it, the change against the incumbent."""
     metrics = [m for m in checkin.manifest.summary_metrics if m in checkin.metric_names] or checkin.metric_names[:8]
     inc = checkin.incumbent
-    dirs = directions(checkin, verdicts)
+    dirs = better_directions(checkin, verdicts)
     columns: list[dict[str, Any]] = []
     for m in metrics:
         values = [checkin.mean(v, m) for v in checkin.variants]
