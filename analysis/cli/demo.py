@@ -17,6 +17,7 @@ from analysis.demo import pickplace
 from analysis.errors import CheckinError
 from analysis.fsutil import atomic_write_many
 from analysis.project import Project
+from analysis.report.evidence import cleared
 from analysis.resources import DEMO_WIKI, shipped
 from analysis.schema.template import Template
 from analysis.yamlio import YamlError, load_yaml
@@ -76,8 +77,10 @@ def ensure_logs(template: Template, logs: str | None, project: Project, *, progr
 
 
 def seed_wiki(wiki: Path) -> None:
-    """Copy the demo's wiki pages (no assets: the nightly places them) into a missing ``wiki``."""
+    """Copy the demo's wiki pages into a missing ``wiki``, their evidence blocks emptied and no
+    assets: the nightly places this project's own evidence into them."""
     pages = [p for p in DEMO_WIKI.rglob("*.md") if "assets" not in p.relative_to(DEMO_WIKI).parts]
     print(f"checkin: no wiki at {wiki}; starting it with the demo's {len(pages)} pages", file=sys.stderr)
-    atomic_write_many({wiki / p.relative_to(DEMO_WIKI): p.read_bytes() for p in pages})
+    atomic_write_many({wiki / p.relative_to(DEMO_WIKI): cleared(p, p.read_text(encoding="utf-8")).encode()
+                       for p in pages})
     (wiki / "assets").mkdir(exist_ok=True)

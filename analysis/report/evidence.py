@@ -145,9 +145,20 @@ def replace_bodies(text: str, bodies: dict[int, str]) -> str:
         if n in bodies:
             if not line.endswith("\n"):
                 out[-1] = line + "\n"
-            out.append(bodies[n].rstrip("\n") + "\n")
+            if bodies[n].strip():  # an empty body leaves the markers alone together: the block unplaced
+                out.append(bodies[n].rstrip("\n") + "\n")
             skipping = True
     return "".join(out)
+
+
+def cleared(page: Path, text: str) -> str:
+    """``text`` with every evidence block emptied (unplaced), as a new wiki starts: evidence
+    placed from another project's check-ins would name folders and assets this one lacks.
+
+    Raises:
+        EvidenceError: malformed markers (see :func:`parse_page`).
+    """
+    return replace_bodies(text, {b.begin: "" for b in parse_page(page, text)})
 
 
 # --- content ---------------------------------------------------------------------------
