@@ -5,6 +5,7 @@ coarsely; see tests/demo/conftest.py), all nine variants.
 """
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pytest
@@ -19,3 +20,13 @@ def demo_logs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("demo_campaign")
     simulate_campaign(DEFAULT_CAMPAIGN, out, rate=SHORT_RATE, jobs=2, progress=False)
     return out
+
+
+@pytest.fixture()
+def two_logs(demo_logs: Path, tmp_path: Path) -> Path:
+    """A copy of two variants' logs (the incumbent and the low onset) in a folder of their own."""
+    sub = tmp_path / "logs"
+    sub.mkdir()
+    for v in ("incumbent", "low_onset"):
+        shutil.copy(demo_logs / f"{v}.mcap", sub / f"{v}.mcap")
+    return sub

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import shutil
 from pathlib import Path
 
 import pytest
@@ -20,15 +19,6 @@ from analysis.resources import DEMO_TEMPLATE
 
 def _figure_bytes(folder: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted((folder / "figures").iterdir())}
-
-
-@pytest.fixture()
-def two_logs(demo_logs: Path, tmp_path: Path) -> Path:
-    sub = tmp_path / "logs"
-    sub.mkdir()
-    for v in ("incumbent", "low_onset"):
-        shutil.copy(demo_logs / f"{v}.mcap", sub / f"{v}.mcap")
-    return sub
 
 
 def test_unchanged_checkin_copies_figures_and_a_bad_entry_is_redrawn(two_logs: Path, tmp_path: Path,

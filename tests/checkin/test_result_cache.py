@@ -6,22 +6,19 @@ Editing what a run reads (a metric's floor, a signal, the alignment) recomputes 
 """
 from __future__ import annotations
 
-import shutil
+import base64
+from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+import orjson
 import pytest
 
 from analysis.checkin.orchestrator import run_checkin
+from analysis.checkin.orchestrator.caches import CacheEntryError, ResultCache
+from analysis.checkin.runwork import process_run
+from analysis.plots.envelope import Envelope
 from analysis.resources import DEMO_TEMPLATE
-
-
-@pytest.fixture()
-def two_logs(demo_logs: Path, tmp_path: Path) -> Path:
-    sub = tmp_path / "logs"
-    sub.mkdir()
-    for v in ("incumbent", "low_onset"):
-        shutil.copy(demo_logs / f"{v}.mcap", sub / f"{v}.mcap")
-    return sub
 
 
 def _variant(tmp_path: Path, name: str, *edits: tuple[str, str]) -> Path:
@@ -71,21 +68,12 @@ def test_edits_that_a_run_reads_recompute_every_result(two_logs: Path, tmp_path:
 def test_an_entry_reads_back_exactly_and_a_malformed_one_is_a_miss(two_logs: Path, tmp_path: Path) -> None:
     """A cached run equals the computed one to the bit (traces with NaN gaps included); its traces
     decode when first drawn; an entry whose traces are not what was written recomputes the run."""
-    import base64
-
-    import numpy as np
-    import orjson
-
-    from analysis.checkin.orchestrator.caches import CacheEntryError, ResultCache
-    from analysis.checkin.runwork import process_run
-    from analysis.plots.envelope import Envelope
-
     result = process_run(str(two_logs / "low_onset.mcap"), template_path=str(DEMO_TEMPLATE))
     name = next(iter(result.series))
     gap = result.series[name]
     y = gap.y.copy()
     y[3] = np.nan
-    result = replace_series(result, {**result.series, name: Envelope(gap.t_s, y, gap.lo, gap.hi)})
+    result = replace(result, series={**result.series, name: Envelope(gap.t_s, y, gap.lo, gap.hi)})
     store = ResultCache(tmp_path / "cache")
     store.put("k", result)
     back = store.get("k")
@@ -113,9 +101,3 @@ def test_an_entry_reads_back_exactly_and_a_malformed_one_is_a_miss(two_logs: Pat
     assert damaged is not None  # read as whole: the text is decoded only when drawn...
     with pytest.raises(CacheEntryError, match=r"k\.json: damaged result cache entry .*--no-cache"):
         damaged.series[name]  # ...and is then one clear error naming the entry
-
-
-def replace_series(result, series):
-    from dataclasses import replace
-
-    return replace(result, series=series)
