@@ -2,7 +2,7 @@
 
 A page asks for evidence with a marker pair on lines of their own::
 
-    <!-- evidence:begin id=onset figures=s_min_J,reach metrics=pe_p99,coverage variants=incumbent,low_onset claims=low_onset_beats_incumbent experiment=demo_inspection -->
+    <!-- evidence:begin id=tracking figures=pose_error metrics=pe_p99,pe_median variants=incumbent,candidate claims=candidate_beats_incumbent experiment=my_robot -->
     (generated; rewritten by `checkin place`)
     <!-- evidence:end -->
 
