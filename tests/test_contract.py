@@ -19,6 +19,7 @@ from analysis.contract.folder import (
     parse_metrics,
     parse_runs,
 )
+from analysis.contract.headline import headline
 from analysis.contract.layout import CHECKIN_ID_RE, in_dated_layout, ledger_dir, new_checkin_dir, report_dir
 from analysis.contract.records import (
     QUANTILE_LEVELS,
@@ -218,3 +219,18 @@ def test_better_directions_the_metric_then_the_first_improving_claim_then_the_fi
     assert better_directions(checkin) == {"own": "higher"}  # no verdicts recorded: the metrics alone
     checkin.verdicts = (second,)
     assert better_directions(checkin) == {"own": "higher", "pe": "higher", "frac": "higher"}  # the recorded ones
+
+
+def test_a_headline_value_is_the_mean_of_the_usable_runs_and_says_what_it_rests_on() -> None:
+    def rec(run: str, value: float | None, variant: str = "v", metric: str = "frac") -> MetricRecord:
+        return MetricRecord(**{**METRIC.__dict__, "run": run, "variant": variant, "metric": metric, "value": value})
+
+    records = [rec("r1", 0.1), rec("r2", None), rec("r3", 0.7), rec("r4", 0.3), rec("o1", 9.0, variant="w"),
+               rec("r1", 5.0, metric="other")]
+    h = headline(records, "v", "frac")
+    assert h.value == pytest.approx((0.1 + 0.7 + 0.3) / 3) and h.n == 3 and h.n_runs == 4
+    assert h.values == (0.1, 0.7, 0.3) and h.runs == ("r1", "r3", "r4")
+    only = headline(records, "v", "frac", only=["r2", "r4"])
+    assert only.value == 0.3 and only.runs == ("r4",) and only.n_runs == 2
+    none = headline(records, "v", "missing")
+    assert none.value is None and none.n == 0 and none.n_runs == 0

@@ -2,16 +2,14 @@
 
 :func:`load_checkin` reads and checks a folder into a :class:`Checkin` of typed records
 (:mod:`analysis.contract.records`); the ``*_document`` functions give the JSON each file
-holds, so writer and reader agree by construction. The aggregation helpers
-(:meth:`Checkin.values`, :meth:`Checkin.mean`) are the single place where "the value of a
-metric for a variant" is defined, so the report, the wiki blocks, the wiki check and the
-history can never disagree about a number: a variant's headline value is the mean over its
-runs whose record has a finite value.
+holds, so writer and reader agree by construction. :meth:`Checkin.headline` (and
+:meth:`Checkin.values`, :meth:`Checkin.mean` on top of it) read "the value of a metric for a
+variant" from :mod:`analysis.contract.headline`, its one definition, so the report, the wiki
+blocks, the wiki check and the history can never disagree about a number.
 """
 from __future__ import annotations
 
 import json
-import math
 import os
 import re
 from collections.abc import Iterable, Sequence
@@ -19,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from analysis.contract.headline import Headline, headline
 from analysis.contract.layout import CheckinPaths, ledger_dir, report_dir, slot_of
 from analysis.contract.records import (
     QUANTILE_LEVELS,
@@ -262,14 +261,18 @@ class Checkin:
         return [m for m in self.metrics
                 if m.variant == variant and m.metric == metric and (wanted is None or m.run in wanted)]
 
+    def headline(self, variant: str, metric: str, runs: Iterable[str] | None = None) -> Headline:
+        """The headline value of ``metric`` for ``variant`` (optionally over the given run ids
+        only) with what it rests on: :mod:`analysis.contract.headline`, the one definition."""
+        return headline(self.metrics, variant, metric, runs=self._runs_by_id, only=runs)
+
     def values(self, variant: str, metric: str, runs: Iterable[str] | None = None) -> list[float]:
-        """Finite values of the records, one per run, in record order."""
-        return [float(m.value) for m in self.records(variant, metric, runs) if m.usable and m.value is not None]
+        """The per-run values the headline value is made of, in record order."""
+        return list(self.headline(variant, metric, runs).values)
 
     def mean(self, variant: str, metric: str, runs: Iterable[str] | None = None) -> float | None:
-        """The headline value: mean over the usable runs, None when there is none."""
-        vals = self.values(variant, metric, runs)
-        return math.fsum(vals) / len(vals) if vals else None
+        """The headline value, None when no run has a usable one."""
+        return self.headline(variant, metric, runs).value
 
 
 

@@ -176,7 +176,7 @@ def block_variants(checkin: Checkin, block: Block) -> list[str]:
 def expected_cells(checkin: Checkin, block: Block) -> list[tuple[str, list[str]]]:
     """The table the block shows: per metric, the formatted value per variant."""
     variants = block_variants(checkin, block)
-    return [(m, [fmt_number(checkin.mean(v, m)) for v in variants]) for m in block.metrics]
+    return [(m, [fmt_number(checkin.headline(v, m).value) for v in variants]) for m in block.metrics]
 
 
 def provenance(checkin: Checkin, checkin_ref: str) -> dict[str, Json]:

@@ -165,8 +165,8 @@ def _headline(checkin: Checkin, verdicts: Sequence[Verdict], names: Names) -> di
     dirs = better_directions(checkin, verdicts)
     columns: list[dict[str, Any]] = []
     for m in metrics:
-        values = [checkin.mean(v, m) for v in checkin.variants]
-        ref = checkin.mean(inc, m)
+        values = [checkin.headline(v, m).value for v in checkin.variants]
+        ref = checkin.headline(inc, m).value
         columns.append({"metric": m, "unit": checkin.unit(m), "direction": dirs.get(m),
                         "values": tex_column(values),
                         "changes": [None if v == inc else _coloured_change(x, ref, dirs.get(m))

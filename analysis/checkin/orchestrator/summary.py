@@ -1,9 +1,9 @@
 """The terminal summary of a check-in: variants as rows, the summary metrics as columns."""
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
+from analysis.contract.headline import headline
 from analysis.contract.records import MetricRecord, RunRecord
 
 
@@ -15,12 +15,10 @@ def _fmt(x: float) -> str:
 
 def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], metrics: Sequence[str],
                   incumbent: str) -> str:
-    """Variants as rows (incumbent first, marked), ``metrics`` as columns: the mean over a
-    variant's runs with a value; a variant with a run that is not ``ok`` says so."""
-    values: dict[tuple[str, str], list[float]] = {}
-    for rec in records:
-        if rec.metric in metrics and rec.value is not None:
-            values.setdefault((rec.variant, rec.metric), []).append(rec.value)
+    """Variants as rows (incumbent first, marked), ``metrics`` as columns: each variant's
+    headline value (:mod:`analysis.contract.headline`); a variant with a run that is not ``ok``
+    says so."""
+    by_id = {r.run: r for r in runs}
     variants = sorted(dict.fromkeys(r.variant for r in runs), key=lambda v: (v != incumbent, v))
     header = ["variant", "runs", *metrics]
     rows = []
@@ -29,8 +27,8 @@ def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], me
         bad = sorted({r.status for r in mine} - {"ok"})
         row = [("* " if v == incumbent else "  ") + v + (f" [{','.join(bad)}]" if bad else ""), str(len(mine))]
         for m in metrics:
-            vals = values.get((v, m))
-            row.append(_fmt(math.fsum(vals) / len(vals)) if vals else "-")
+            value = headline(records, v, m, runs=by_id).value
+            row.append(_fmt(value) if value is not None else "-")
         rows.append(row)
     widths = [max(len(x) for x in col) for col in zip(header, *rows, strict=True)]
 
