@@ -30,7 +30,7 @@ def regime_runs(demo_campaign: Campaign, tmp_path_factory: pytest.TempPathFactor
     """variant -> (spec, simulated arrays, its MCAP) for the four regime variants, seed 0."""
     out = tmp_path_factory.mktemp("demo_logs")
     runs = {}
-    for spec in demo_campaign.runs(variants=list(REGIME_VARIANTS), rate=SHORT_RATE):
+    for spec in demo_campaign.runs(variants=list(REGIME_VARIANTS), rate=SHORT_RATE, seeds=1):
         result = simulate_run(spec.params, spec.seed)
         runs[spec.variant] = (spec, result, write_run(result, spec, out / f"{spec.variant}.mcap"))
     return runs

@@ -62,7 +62,7 @@ def test_the_caller_chooses_the_seed_values(tmp_path, capsys):
 def test_single_seed_names_and_cli(tmp_path, capsys):
     out = tmp_path / "cli"
     code = cli_main(["simulate", str(DEFAULT_CAMPAIGN), "--out", str(out), "--duration", "1", "--rate", "10",
-                     "--variants", "incumbent", "--jobs", "1"])
+                     "--variants", "incumbent", "--seeds", "1", "--jobs", "1"])
     assert code == 0
     captured = capsys.readouterr()
     assert captured.out.strip() == str(out / "incumbent.mcap")
@@ -71,7 +71,7 @@ def test_single_seed_names_and_cli(tmp_path, capsys):
     assert "also holds" not in captured.err
     (out / "old_run.mcap").write_bytes(b"")
     assert cli_main(["simulate", str(DEFAULT_CAMPAIGN), "--out", str(out), "--duration", "1", "--rate", "10",
-                     "--variants", "incumbent", "--jobs", "1"]) == 0
+                     "--variants", "incumbent", "--seeds", "1", "--jobs", "1"]) == 0
     assert "also holds 1 other log(s) this run did not write, e.g. old_run.mcap" in capsys.readouterr().err
 
 

@@ -23,7 +23,7 @@ def checkin_25hz(tmp_path_factory: pytest.TempPathFactory) -> Path:
     from analysis.checkin.orchestrator import run_checkin
 
     tmp = tmp_path_factory.mktemp("demo_checkin")
-    simulate_campaign(DEFAULT_CAMPAIGN, tmp / "logs", rate=25.0, progress=False)
+    simulate_campaign(DEFAULT_CAMPAIGN, tmp / "logs", rate=25.0, seeds=1, progress=False)
     return run_checkin(DEMO_TEMPLATE, logs=tmp / "logs", out=tmp / "checkin", cache_dir=False, progress=False).checkin_dir
 
 

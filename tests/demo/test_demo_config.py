@@ -91,12 +91,12 @@ def test_override_of_unknown_key_names_file_line_variant_key_and_nearest(tmp_pat
 @pytest.mark.parametrize("text, needle", [
     (GOOD.replace("floor: 0.02}", "floor: low}"), "not the same kind of value"),
     (GOOD.replace("  low_onset:", "  low-onset:"), "must be an identifier"),
-    (GOOD.replace("mission_id: breve_inspection_pass_v1\n", ""), "missing required key 'mission_id'"),
+    (re.sub(r"(?m)^mission_id: .*\n", "", GOOD), "missing required key 'mission_id'"),
     (GOOD.replace("seeds: 2", "seeds: 0"), "must be at least 1"),
     (GOOD.replace("campaign: demo", "campaing: demo"), "did you mean 'campaign'"),
     (GOOD.replace("    rate: 50.0\n", ""), "missing parameter 'mission.rate' (a number)"),
     (GOOD.replace("    rate: 50.0\n", "    rate: 50.0\n    rat: 1.0\n"), "'mission.rat' is not a simulator parameter (did you mean 'mission.rate'?)"),
-    (GOOD.replace("target: [1.1, 0.0, -0.5]", "target: [1.1, 0.0]"), "'mission.target' must be a list of 3 numbers"),
+    (re.sub(r"target: \[[^\]]*\]", "target: [1.1, 0.0]", GOOD), "'mission.target' must be a list of 3 numbers"),
     (GOOD.replace("duration: 60.0", "duration: long"), "'mission.duration' must be a number"),
     ("campaign: [unclosed", "invalid YAML"),
 ])

@@ -168,31 +168,79 @@ def test_logged_witnesses_and_com_match_pinocchio_on_logged_q(regime_runs):
 
 
 def test_targeting_on_low_onset_trades_conditioning_for_tracking(decoded):
+    """Seed 0 at 25 Hz (tests/demo/test_demo_story.py holds every number at the shipped rate and seeds)."""
     inc, low = decoded["incumbent"], decoded["low_onset"]
-    assert low["pe_p99"] < inc["pe_p99"] or low["pe_median"] < inc["pe_median"]
-    assert low["s_min_J_min"] * 100 <= inc["s_min_J_min"]
-    assert low["frac_below"] >= 0.30
-    assert low["reach_p99"] > inc["reach_p99"]
+    assert low["pe_p99"] < 0.75 * inc["pe_p99"] and low["pe_median"] < 0.75 * inc["pe_median"]
+    assert low["s_min_J_min"] * 1000 <= inc["s_min_J_min"]
+    assert low["frac_below"] >= 0.80 and inc["frac_below"] == 0.0
+    assert low["reach_p99"] > inc["reach_p99"] + 0.04
+    assert low["coverage"] < 0.99 <= inc["coverage"]
 
 
-def test_targeting_off_counterparts_do_not_collapse(decoded):
-    # No direction is required off; what must hold is that the collapse is a targeting-on
-    # effect of the geometry: off, the arm keeps its wrist free and neither variant collapses.
+def _window_joints(path: Path) -> np.ndarray:
+    """The arm's joint angles (n, 7) over the operational window, from the logged state."""
+    t_state, state = decode_topic(path, "/breve/state")
+    t_ph, ph = decode_topic(path, "/breve/mission/phase")
+    phase = field_array(ph, "phase")[np.searchsorted(t_ph, t_state, side="right") - 1]
+    return field_array(state, "q")[phase == 1, 7:]
+
+
+WRIST_LIMIT = 2.094395  # joint6, the wrist pitch, in the URDF
+
+
+def test_targeting_on_the_low_onset_straightens_the_arm_against_the_wrist_limit(regime_runs):
+    """The mechanism, from the logged joints: the station is beyond what the arm reaches while
+    the camera looks back at the target; the low onset straightens the elbow (the reach
+    singularity) and the wrist pitch sits at its limit, so the camera cannot look back far
+    enough. The incumbent's damped arm stays bent, and its wrist keeps some range."""
+    low = _window_joints(regime_runs["low_onset"][2])
+    inc = _window_joints(regime_runs["incumbent"][2])
+    assert np.degrees(np.abs(low[:, 3]).min()) < 0.5                 # the elbow goes straight
+    assert np.mean(low[:, 5] >= WRIST_LIMIT - 1e-3) > 0.9            # the wrist at its limit
+    assert np.degrees(inc[:, 3].min()) > 30.0                        # the incumbent's elbow stays bent
+    assert np.mean(inc[:, 5] >= WRIST_LIMIT - 1e-3) < 0.25
+
+
+def test_targeting_off_the_incumbent_lingers_where_shoulder_and_wrist_rolls_line_up(regime_runs, decoded):
+    """Off, the wrist pitch has no task: from the stowed pose (shoulder and wrist pitch near
+    zero, so joint 1 lines up with 3 and joint 5 with 7) the damped incumbent deploys slowly and
+    stays near that alignment, a rank loss of J_oplus that has nothing to do with reach; the low
+    onset deploys quickly and passes it."""
+    near = {}
     for variant in ("incumbent_off", "low_onset_off"):
-        assert decoded[variant]["s_min_J_min"] > 0.01, variant
-        assert decoded[variant]["frac_below"] < 0.05, variant
-        assert decoded[variant]["coverage"] < 0.5, variant      # the camera is not asked to point
+        q = _window_joints(regime_runs[variant][2])
+        near[variant] = np.mean(np.hypot(q[:, 1], q[:, 5]) < np.radians(12.0))
+        assert np.degrees(np.abs(q[:, 3]).min()) > 30.0, variant       # no reach singularity off
+    assert near["incumbent_off"] > 0.5 > 0.3 > near["low_onset_off"]
+    assert decoded["incumbent_off"]["frac_below"] >= 0.30 and decoded["low_onset_off"]["frac_below"] <= 0.10
     assert decoded["low_onset_off"]["pe_median"] < decoded["incumbent_off"]["pe_median"]
 
 
-def test_collapse_needs_the_station_beyond_the_pointing_constrained_reach(demo_campaign):
-    """Control experiment: hold the camera station without the backward drift that takes it
-    out of reach, and the low onset tracks better *without* collapsing."""
-    params = {**demo_campaign.params("low_onset"), "mission.rate": 25.0, "mission.inspect_end": [0.0, 0.1, 0.0]}
+def _low_onset_window(demo_campaign, **overrides) -> dict[str, float]:
+    params = {**demo_campaign.params("low_onset"), "mission.rate": 25.0, **overrides}
     a = simulate_run(params, 0).arrays
-    op = a["phase"] == 1
-    assert a["s_min_j"][op].min() > SAFETY_FLOOR
-    assert np.median(np.linalg.norm(a["ee_position"] - a["ee_position_ref"], axis=1)[op]) < 0.01
+    m = window_metrics(a["ee_position"], a["ee_position_ref"], a["s_min_j"], a["reach"], a["target_in_fov"],
+                       a["z_b"], a["phase"])
+    m["wrist_at_limit"] = float(np.mean(a["q"][a["phase"] == 1, 12] >= WRIST_LIMIT - 1e-3))
+    return m
+
+
+def test_control_a_station_within_reach_and_the_low_onset_does_not_collapse(demo_campaign):
+    """Control experiment: the camera station 0.33 m from the shoulder (within what the arm
+    reaches with the camera looking back) and the low onset tracks to 2 cm without collapsing:
+    the collapse comes from the station being out of reach."""
+    m = _low_onset_window(demo_campaign, **{"mission.ee_offset": [1.04, 0.0, -0.185]})
+    assert m["s_min_J_min"] > 2 * SAFETY_FLOOR and m["frac_below"] == 0.0
+    assert m["pe_median"] < 0.02
+
+
+def test_control_a_target_the_wrist_can_face_and_the_low_onset_keeps_it(demo_campaign):
+    """Control experiment: the target moved so the camera looks across the arm (90 degrees from
+    its line, within the wrist's range): the low onset still flies into the singularity, but
+    its wrist never reaches its limit and the camera keeps the target."""
+    m = _low_onset_window(demo_campaign, **{"mission.target": [1.031, -0.25, -0.499]})
+    assert m["frac_below"] >= 0.80
+    assert m["wrist_at_limit"] == 0.0 and m["coverage"] > 0.95
 
 
 def test_decoded_metrics_equal_metrics_of_the_simulated_arrays(decoded, regime_runs):
@@ -202,18 +250,3 @@ def test_decoded_metrics_equal_metrics_of_the_simulated_arrays(decoded, regime_r
                             a["target_in_fov"], a["z_b"], a["phase"])
     for key, value in direct.items():
         assert decoded["low_onset"][key] == pytest.approx(value, rel=1e-12, abs=0), key
-
-
-@pytest.mark.heavy
-def test_trade_off_holds_for_every_seed_at_the_default_rate(demo_campaign):
-    """The default campaign (50 Hz), three seeds: the directions hold seed by seed."""
-    for seed in range(3):
-        m = {}
-        for variant in ("incumbent", "low_onset"):
-            a = simulate_run(demo_campaign.params(variant), seed).arrays
-            m[variant] = window_metrics(a["ee_position"], a["ee_position_ref"], a["s_min_j"], a["reach"],
-                                        a["target_in_fov"], a["z_b"], a["phase"])
-        inc, low = m["incumbent"], m["low_onset"]
-        assert low["pe_median"] < inc["pe_median"], seed
-        assert low["s_min_J_min"] * 100 <= inc["s_min_J_min"], seed
-        assert low["frac_below"] >= 0.30 and low["reach_p99"] > inc["reach_p99"], seed

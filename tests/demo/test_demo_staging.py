@@ -127,7 +127,7 @@ def test_a_pool_killed_while_it_writes_the_campaign(tmp_path):
     """The default path (worker processes): the process group is killed as soon as the first
     log lands in the staging folder. Nothing is in place; the next generation completes."""
     kw = {"duration": 30.0, "rate": 25.0, "variants": ["incumbent", "low_onset", "incumbent_off", "low_onset_off"],
-          "jobs": 2}
+          "jobs": 2, "seeds": 1}
     out = tmp_path / "demo" / "logs"
     p = _start(out, kw)
     deadline = time.monotonic() + 120
