@@ -58,8 +58,6 @@ def _simulate(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, metavar="S", help="mission length in seconds (default: the campaign's)")
     p.add_argument("--rate", type=float, metavar="HZ", help="control and log rate (default: the campaign's)")
     p.add_argument("--seeds", type=int, metavar="N", help="seeds per variant (default: the campaign's)")
-    p.add_argument("--first-seed", type=int, metavar="S",
-                   help="the first seed value: every variant flies seeds S .. S+N-1 (default: the campaign's, 0)")
     p.add_argument("--variants", nargs="+", metavar="NAME", help="only these variants")
     p.add_argument("--jobs", type=int, metavar="N", help="parallel processes (default: cores)")
 

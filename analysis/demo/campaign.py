@@ -87,15 +87,14 @@ def check_run(path: Path, spec: RunSpec) -> None:
 
 
 def plan(campaign: str | Path, out_dir: str | Path, *, duration: float | None = None, rate: float | None = None,
-         seeds: int | None = None, variants: list[str] | None = None,
-         first_seed: int | None = None) -> list[tuple[RunSpec, Path]]:
+         seeds: int | None = None, variants: list[str] | None = None) -> list[tuple[RunSpec, Path]]:
     """The runs of a campaign and the file each one goes to (nothing is simulated).
 
     Raises:
         CampaignError: see :func:`analysis.demo.config.load_campaign` and ``Campaign.runs``.
     """
     camp = load_campaign(campaign)
-    specs = camp.runs(seeds=seeds, variants=variants, duration=duration, rate=rate, first_seed=first_seed)
+    specs = camp.runs(seeds=seeds, variants=variants, duration=duration, rate=rate)
     for spec in specs:
         check_run(camp.path, spec)
     several = (seeds if seeds is not None else camp.seeds) > 1
@@ -114,7 +113,7 @@ def tasks(runs: list[tuple[RunSpec, Path]], jobs: int) -> list[list[tuple[RunSpe
 
 def simulate_campaign(campaign: str | Path, out_dir: str | Path, *, duration: float | None = None,
                       rate: float | None = None, seeds: int | None = None, variants: list[str] | None = None,
-                      jobs: int | None = None, progress: bool = True, first_seed: int | None = None) -> list[Path]:
+                      jobs: int | None = None, progress: bool = True) -> list[Path]:
     """Simulate every run of ``campaign`` into ``out_dir``, which appears whole or not at all.
 
     The logs are written into a hidden staging folder beside ``out_dir``
@@ -130,12 +129,10 @@ def simulate_campaign(campaign: str | Path, out_dir: str | Path, *, duration: fl
         campaign: the campaign YAML (:data:`DEFAULT_CAMPAIGN` for the demo).
         out_dir: folder for the logs (created with its parents).
         duration, rate: override ``mission.duration`` / ``mission.rate`` of every run.
-        seeds: seeds per variant; default the campaign's.
+        seeds: seeds per variant (seed values 0..N-1); default the campaign's.
         variants: only these variants; default all, in campaign order.
         jobs: worker processes; default the machine's cores; 1 runs in this process.
         progress: show a tqdm bar on stderr.
-        first_seed: the first seed value: every variant flies seeds ``first_seed`` ..
-            ``first_seed + seeds - 1``; default the campaign's (0).
 
     Returns:
         The written MCAP paths (under ``out_dir``), in campaign order.
@@ -145,7 +142,7 @@ def simulate_campaign(campaign: str | Path, out_dir: str | Path, *, duration: fl
         CheckinError: a run's parameters are out of range, or ``out_dir`` is not writable or
             not a folder (``OutputError``); ``out_dir`` is then left as it was.
     """
-    runs = plan(campaign, out_dir, duration=duration, rate=rate, seeds=seeds, variants=variants, first_seed=first_seed)
+    runs = plan(campaign, out_dir, duration=duration, rate=rate, seeds=seeds, variants=variants)
     n_jobs = jobs if jobs is not None else (os.cpu_count() or 1)
     if n_jobs < 1:
         raise CampaignError(f"{campaign}: --jobs must be at least 1, got {n_jobs}")
@@ -251,8 +248,7 @@ def _link_or_copy(src: str, dst: str) -> None:
 def main(args: argparse.Namespace) -> int:
     """CLI handler of ``checkin simulate``; prints the written paths, one per line."""
     paths = simulate_campaign(args.campaign, args.out, duration=args.duration, rate=args.rate, seeds=args.seeds,
-                              variants=args.variants, jobs=args.jobs, progress=True,
-                              first_seed=args.first_seed)
+                              variants=args.variants, jobs=args.jobs, progress=True)
     for p in paths:
         print(p)
     others = sorted(set(Path(args.out).glob("*.mcap")) - {Path(p) for p in paths})

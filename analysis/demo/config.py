@@ -4,8 +4,7 @@ A campaign YAML (``analysis_YAMLs/campaigns/demo.yaml``)::
 
     campaign: demo                  # name written into every log's metadata
     mission_id: inspection_pass_v1
-    seeds: 1                        # seeds per variant
-    first_seed: 0                   # the first seed value: the runs fly seeds first_seed .. first_seed+N-1
+    seeds: 1                        # seeds per variant (seed values 0..N-1)
     base:                           # the full parameter tree (nested mappings)
       mission: {targeting: on, duration: 60.0, rate: 50.0, ...}
       controller: {...}
@@ -71,7 +70,6 @@ class Campaign:
     seeds: int
     base: dict[str, Any]                       # flat
     variants: dict[str, dict[str, Any]]        # name -> flat overrides
-    first_seed: int = 0                        # seed values first_seed .. first_seed + seeds - 1
 
     @property
     def duration(self) -> float:
@@ -87,20 +85,15 @@ class Campaign:
         return {**self.base, **self.variants[variant]}
 
     def runs(self, *, seeds: int | None = None, variants: list[str] | None = None,
-             duration: float | None = None, rate: float | None = None, first_seed: int | None = None) -> list[RunSpec]:
-        """The campaign's runs, variant by variant, seed by seed: seed values ``first_seed`` ..
-        ``first_seed + seeds - 1`` (each default the campaign's), the same values for every
-        variant, so that variants can be compared seed by seed.
+             duration: float | None = None, rate: float | None = None) -> list[RunSpec]:
+        """The campaign's runs, variant by variant, seed by seed.
 
         Raises:
-            CampaignError: an unknown variant name (nearest suggested), a bad count or first seed.
+            CampaignError: an unknown variant name (nearest suggested) or a bad count.
         """
         n = self.seeds if seeds is None else seeds
         if n < 1:
             raise CampaignError(f"{self.path}: --seeds must be at least 1, got {n}")
-        first = self.first_seed if first_seed is None else first_seed
-        if problem := check_first_seed(first):
-            raise CampaignError(f"{self.path}: --first-seed {problem}, got {first}")
         chosen = list(self.variants) if not variants else list(variants)
         for v in chosen:
             if v not in self.variants:
@@ -116,19 +109,7 @@ class Campaign:
                 raise CampaignError(f"{self.path}: --rate must be positive, got {rate}")
             cli["mission.rate"] = float(rate)
         return [RunSpec(self.name, self.mission_id, v, s, {**self.params(v), **cli}, dict(self.variants[v]))
-                for v in chosen for s in range(first, first + n)]
-
-
-#: Seed values stay below this (numpy's SeedSequence takes any, but a seed is also a file-name
-#: part and a metadata string: keep them ordinary 32-bit numbers).
-SEED_LIMIT = 2**32
-
-
-def check_first_seed(first: object) -> str | None:
-    """Why ``first`` is not a usable first seed value, or None."""
-    if not isinstance(first, int) or isinstance(first, bool) or not 0 <= first < SEED_LIMIT:
-        return f"must be a whole number from 0 to {SEED_LIMIT - 1}"
-    return None
+                for v in chosen for s in range(n)]
 
 
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -227,7 +208,6 @@ _TOP: dict[str, Field] = {
     "mission_id": Field(str, required=True, help="mission identifier written into each log"),
     "description": Field(str),
     "seeds": Field(int, default=1, check=lambda n: None if n >= 1 else "must be at least 1"),
-    "first_seed": Field(int, default=0, check=check_first_seed, help="the first seed value (seeds first_seed .. first_seed+N-1)"),
     "base": Field(dict, required=True, help="the base parameter tree"),
     "variants": Field(dict, required=True, help="variant name -> dotted-key overrides"),
 }
@@ -279,4 +259,4 @@ def load_campaign(path: str | os.PathLike) -> Campaign:
     if not variants:
         raise CampaignError(f"{path}: 'variants' is empty")
     return Campaign(path=path, name=top["campaign"], mission_id=top["mission_id"], seeds=int(top["seeds"]),
-                    base=base, variants=variants, first_seed=int(top["first_seed"]))
+                    base=base, variants=variants)

@@ -41,24 +41,6 @@ def test_parallel_seeded_runs_are_named_and_reproducible(tmp_path):
     np.testing.assert_array_equal(states(again[1]), states(paths[1]))
 
 
-def test_the_caller_chooses_the_seed_values(tmp_path, capsys):
-    """--first-seed S flies seeds S .. S+N-1; a run is the same bits whichever set it flies in."""
-    out = tmp_path / "from7"
-    code = cli_main(["simulate", str(DEFAULT_CAMPAIGN), "--out", str(out), "--duration", "1", "--rate", "10",
-                     "--variants", "low_onset", "--seeds", "2", "--first-seed", "7", "--jobs", "1"])
-    assert code == 0
-    paths = capsys.readouterr().out.split()
-    assert [p.rsplit("/", 1)[-1] for p in paths] == ["low_onset_s7.mcap", "low_onset_s8.mcap"]
-    for p, seed in zip(paths, ("7", "8"), strict=True):
-        with open(p, "rb") as fh:
-            assert {m.name: m.metadata for m in make_reader(fh).iter_metadata()}["breve_run"]["seed"] == seed
-    wide = simulate_campaign(DEFAULT_CAMPAIGN, tmp_path / "wide", duration=1.0, rate=10.0, seeds=9,
-                             variants=["low_onset"], jobs=1, progress=False)
-    assert wide[8].name == "low_onset_s8.mcap"
-    np.testing.assert_array_equal(states(wide[8]), states(paths[1]))
-    np.testing.assert_array_equal(states(wide[7]), states(paths[0]))
-
-
 def test_single_seed_names_and_cli(tmp_path, capsys):
     out = tmp_path / "cli"
     code = cli_main(["simulate", str(DEFAULT_CAMPAIGN), "--out", str(out), "--duration", "1", "--rate", "10",
@@ -87,7 +69,6 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
         ([str(bad)], "variant 'low_onset' overrides 'controller.base.gamma_regularization.flor'"),
         ([str(DEFAULT_CAMPAIGN), "--variants", "nope"], "no variant 'nope'"),
         ([str(DEFAULT_CAMPAIGN), "--jobs", "0"], "--jobs must be at least 1"),
-        ([str(DEFAULT_CAMPAIGN), "--first-seed", "-1"], "--first-seed must be a whole number from 0 to"),
         ([str(tmp_path / "missing.yaml")], "cannot read"),
     ]
     for argv, needle in cases:

@@ -1,7 +1,6 @@
 """Campaign loading: the demo's variants, dotted-key overrides and the errors on bad input."""
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import pytest
@@ -13,7 +12,7 @@ from analysis.demo.config import CampaignError, flatten, load_campaign, unflatte
 
 DEMO_TEXT = DEFAULT_CAMPAIGN.read_text()
 #: the demo's base config with two variants and two seeds
-GOOD = (re.sub(r"(?m)^seeds: \d+$", "seeds: 2", DEMO_TEXT[:DEMO_TEXT.index("variants:")])
+GOOD = (DEMO_TEXT[:DEMO_TEXT.index("variants:")].replace("seeds: 1", "seeds: 2")
         + "variants:\n  incumbent: {}\n  low_onset: {controller.base.gamma_regularization.floor: 0.02}\n")
 
 
@@ -47,32 +46,6 @@ def test_runs_apply_overrides_seeds_and_cli_values(tmp_path):
     assert all(r.params["mission.duration"] == 5.0 for r in runs)
     assert runs[3].stem(True) == "low_onset_s1" and runs[3].stem(False) == "low_onset"
     assert camp.runs(seeds=1, variants=["low_onset"])[0].overrides == {"controller.base.gamma_regularization.floor": 0.02}
-
-
-def test_seed_values_are_chosen_by_the_first_seed(tmp_path):
-    """Every variant flies the same seed values, first_seed .. first_seed + N - 1: from the file
-    or from the caller, so a verdict can be measured on other seed sets than 0 .. N-1."""
-    camp = load_campaign(write(tmp_path, GOOD.replace("seeds: 2", "seeds: 2\nfirst_seed: 40")))
-    assert camp.first_seed == 40
-    assert [(r.variant, r.seed) for r in camp.runs()] == [("incumbent", 40), ("incumbent", 41),
-                                                          ("low_onset", 40), ("low_onset", 41)]
-    assert [r.seed for r in camp.runs(seeds=3, first_seed=7, variants=["low_onset"])] == [7, 8, 9]
-    assert [r.run_id for r in camp.runs(seeds=1, first_seed=0)] == ["demo/incumbent/s0", "demo/low_onset/s0"]
-    assert load_campaign(write(tmp_path, GOOD)).first_seed == 0     # the default
-    for bad in (-1, 2**32, True, 1.5):
-        with pytest.raises(CampaignError, match="--first-seed must be a whole number from 0 to 4294967295") as err:
-            camp.runs(first_seed=bad)
-        assert "\n" not in str(err.value)
-
-
-@pytest.mark.parametrize("value", ["-3", "4294967296", "seven", "2.5"])
-def test_a_bad_first_seed_in_the_file_names_the_file_line_and_key(tmp_path, value):
-    text = GOOD.replace("seeds: 2", f"seeds: 2\nfirst_seed: {value}")
-    path = write(tmp_path, text)
-    with pytest.raises(CampaignError) as err:
-        load_campaign(path)
-    line = text.splitlines().index(f"first_seed: {value}") + 1
-    assert f"{path}:{line}:" in str(err.value) and "first_seed" in str(err.value) and "\n" not in str(err.value)
 
 
 def test_override_of_unknown_key_names_file_line_variant_key_and_nearest(tmp_path):

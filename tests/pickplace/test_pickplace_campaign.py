@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from analysis.demo.pickplace import CampaignError, load_campaign, simulate_campaign
-from analysis.demo.pickplace.campaign import plan
 from analysis.demo.pickplace.simulate import simulate_run
 from analysis.fsutil import OutputError
 from analysis.robot import shared_model
@@ -65,15 +64,6 @@ def test_runs_are_reproducible_and_seeds_pair_the_variants() -> None:
     np.testing.assert_array_equal(a.arrays["q"][0], c.arrays["q"][0])
     d = simulate_run(robot, near["incumbent_near"].params, 1, camp.gripper)
     assert not np.array_equal(a.arrays["q"][0], d.arrays["q"][0])
-
-
-def test_the_caller_chooses_the_seed_values() -> None:
-    camp = load_campaign(CAMPAIGN)
-    assert {r.seed for r in camp.runs(seeds=3, first_seed=11)} == {11, 12, 13}
-    assert [name for _, name in plan(camp, seeds=2, first_seed=5, variants=["incumbent_near"])] == [
-        "incumbent_near_s5.mcap", "incumbent_near_s6.mcap"]
-    with pytest.raises(CampaignError, match="first seed must be a whole number"):
-        camp.runs(first_seed=-2)
 
 
 def test_the_output_folder_is_swapped_in_whole(tmp_path: Path) -> None:

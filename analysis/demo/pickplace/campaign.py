@@ -32,14 +32,13 @@ def run_one(config: RobotConfig, gripper: tuple[str, ...], spec: RunSpec, path: 
     return write_run(result, spec, path, urdf=config.urdf.name)
 
 
-def plan(campaign: Campaign, *, seeds: int | None = None, variants: list[str] | None = None,
-         first_seed: int | None = None) -> list[tuple[RunSpec, str]]:
+def plan(campaign: Campaign, *, seeds: int | None = None, variants: list[str] | None = None) -> list[tuple[RunSpec, str]]:
     """The runs and the file name each one gets (nothing is simulated).
 
     Raises:
         CampaignError: an unknown variant or a bad seed count.
     """
-    specs = campaign.runs(seeds=seeds, variants=variants, first_seed=first_seed)
+    specs = campaign.runs(seeds=seeds, variants=variants)
     several = (seeds if seeds is not None else campaign.seeds) > 1
     return [(spec, f"{spec.stem(several)}.mcap") for spec in specs]
 
@@ -56,18 +55,15 @@ def _check_out_dir(out: Path) -> None:
 
 
 def simulate_campaign(campaign: str | Path, out_dir: str | Path, *, seeds: int | None = None,
-                      variants: list[str] | None = None, jobs: int | None = None,
-                      first_seed: int | None = None) -> list[Path]:
+                      variants: list[str] | None = None, jobs: int | None = None) -> list[Path]:
     """Simulate every run of ``campaign`` into ``out_dir``, which is replaced whole.
 
     Args:
         campaign: the campaign YAML (``analysis_YAMLs/campaigns/pickplace.yaml``).
         out_dir: the folder for the logs; it must not exist, or hold only ``.mcap`` files.
-        seeds: seeds per variant; default the campaign's.
+        seeds: seeds per variant (seed values 0..N-1); default the campaign's.
         variants: only these variants; default all, in campaign order.
         jobs: worker processes; default the machine's cores; 1 runs in this process.
-        first_seed: the first seed value (seeds ``first_seed`` .. ``first_seed + seeds - 1``);
-            default the campaign's (0).
 
     Returns:
         The written MCAP paths (in ``out_dir``), in campaign order.
@@ -78,7 +74,7 @@ def simulate_campaign(campaign: str | Path, out_dir: str | Path, *, seeds: int |
             folder is then kept as it was).
     """
     camp = load_campaign(campaign)
-    runs = plan(camp, seeds=seeds, variants=variants, first_seed=first_seed)
+    runs = plan(camp, seeds=seeds, variants=variants)
     n_jobs = jobs if jobs is not None else (os.cpu_count() or 1)
     if n_jobs < 1:
         raise CampaignError(f"{campaign}: jobs must be at least 1, got {n_jobs}")
@@ -114,18 +110,16 @@ def _umask() -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m analysis.demo.pickplace CAMPAIGN --out DIR [--seeds N] [--first-seed S] [--variants ...] [--jobs N]``."""
+    """``python -m analysis.demo.pickplace CAMPAIGN --out DIR [--seeds N] [--variants ...] [--jobs N]``."""
     ap = argparse.ArgumentParser(prog="python -m analysis.demo.pickplace", description=__doc__.splitlines()[0])
     ap.add_argument("campaign")
     ap.add_argument("--out", required=True)
     ap.add_argument("--seeds", type=int)
-    ap.add_argument("--first-seed", type=int)
     ap.add_argument("--variants", nargs="+")
     ap.add_argument("--jobs", type=int)
     args = ap.parse_args(argv)
     try:
-        paths = simulate_campaign(args.campaign, args.out, seeds=args.seeds, variants=args.variants, jobs=args.jobs,
-                                  first_seed=args.first_seed)
+        paths = simulate_campaign(args.campaign, args.out, seeds=args.seeds, variants=args.variants, jobs=args.jobs)
     except (CampaignError, OutputError) as err:
         print(f"{ap.prog}: error: {err}", file=sys.stderr)
         return 2

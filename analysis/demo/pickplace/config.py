@@ -25,7 +25,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from analysis.demo.config import check_first_seed
 from analysis.errors import CheckinError
 from analysis.robot import RobotConfig, RobotError
 from analysis.yamlio import Field, YamlDoc, YamlError, check_fields, load_yaml, suggest
@@ -151,29 +150,23 @@ class Campaign:
     regime_keys: tuple[str, ...]
     base: dict[str, Any]  # flat
     variants: dict[str, dict[str, Any]]  # name -> flat overrides
-    first_seed: int = 0  # seed values first_seed .. first_seed + seeds - 1
 
-    def runs(self, *, seeds: int | None = None, variants: list[str] | None = None,
-             first_seed: int | None = None) -> list[RunSpec]:
-        """The campaign's runs, variant by variant, seed by seed: seed values ``first_seed`` ..
-        ``first_seed + seeds - 1`` (each default the campaign's), the same for every variant.
+    def runs(self, *, seeds: int | None = None, variants: list[str] | None = None) -> list[RunSpec]:
+        """The campaign's runs, variant by variant, seed by seed.
 
         Raises:
-            CampaignError: an unknown variant name (nearest suggested), a bad seed count or first seed.
+            CampaignError: an unknown variant name (nearest suggested) or a bad seed count.
         """
         n = self.seeds if seeds is None else seeds
         if n < 1:
             raise CampaignError(f"{self.path}: seeds must be at least 1, got {n}")
-        first = self.first_seed if first_seed is None else first_seed
-        if problem := check_first_seed(first):
-            raise CampaignError(f"{self.path}: first seed {problem}, got {first}")
         chosen = list(self.variants) if not variants else list(variants)
         for v in chosen:
             if v not in self.variants:
                 raise CampaignError(f"{self.path}: no variant '{v}'{suggest(v, self.variants)}; "
                                     f"variants: {', '.join(self.variants)}")
         return [RunSpec(self.name, self.mission_id, v, s, {**self.base, **self.variants[v]}, dict(self.variants[v]),
-                        self.regime_keys) for v in chosen for s in range(first, first + n)]
+                        self.regime_keys) for v in chosen for s in range(n)]
 
 
 _TOP: dict[str, Field] = {
@@ -184,7 +177,6 @@ _TOP: dict[str, Field] = {
     "robot": Field(dict, required=True, help="urdf, root, ee_frame, joints, gripper"),
     "regime_keys": Field(list, default=[]),
     "seeds": Field(int, default=1, check=lambda n: None if n >= 1 else "must be at least 1"),
-    "first_seed": Field(int, default=0, check=check_first_seed, help="the first seed value (seeds first_seed .. first_seed+N-1)"),
     "base": Field(dict, required=True, help="the base parameter tree"),
     "variants": Field(dict, required=True, help="variant name -> dotted-key overrides"),
 }
@@ -272,4 +264,4 @@ def load_campaign(path: str | os.PathLike[str]) -> Campaign:
         raise CampaignError(f"{path}: 'variants' is empty")
     return Campaign(path=path, name=top["campaign"], mission_id=top["mission_id"], seeds=int(top["seeds"]),
                     robot=config, gripper=tuple(robot["gripper"]), regime_keys=tuple(top["regime_keys"]),
-                    base=base, variants=variants, first_seed=int(top["first_seed"]))
+                    base=base, variants=variants)
