@@ -11,7 +11,9 @@ from setuptools import setup
 from setuptools.command.build_py import build_py
 
 #: top-level folder -> the file patterns shipped from it
-SHIPPED = {"analysis_YAMLs": ("*.yaml", "*.urdf"), "templates": ("*.j2",), "wiki": ("*.md",)}
+SHIPPED = {"analysis_YAMLs": ("*.yaml", "*.urdf"),
+           # the HTML page inlines its script, its style and the vendored plotting library (with its licence)
+           "templates": ("*.j2", "*.js", "*.css", "LICENSE", "README.md"), "wiki": ("*.md",)}
 
 
 class BuildPyWithShipped(build_py):

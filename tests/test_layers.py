@@ -21,10 +21,13 @@ ALLOWED: dict[str, set[str]] = {
     "schema": {"base"},
     "contract": {"base"},
     "checkin": {"base", "ingest", "robot", "plots", "schema", "contract"},
-    "report": {"base", "plots", "schema", "contract"},
+    "views": {"base", "plots", "schema", "contract"},
+    "report": {"base", "plots", "schema", "contract", "views"},
+    "publish": {"base", "plots", "schema", "contract", "views"},
     "history": {"base", "plots", "schema", "contract"},
     "demo": {"base", "robot"},
-    "cli": {"base", "ingest", "robot", "plots", "schema", "contract", "checkin", "report", "history", "demo"},
+    "cli": {"base", "ingest", "robot", "plots", "schema", "contract", "views", "checkin", "report", "publish", "history",
+            "demo"},
     "facade": {"base", "ingest"},  # analysis/__init__.py: open_log for users, nothing inside uses it
 }
 

@@ -78,18 +78,33 @@ def _run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--date", metavar="YYYY-MM-DD", help="day folder to write under (default: today)")
     p.add_argument("--allow-partial", action="store_true",
                    help="exit 0 although a run failed or a window was empty (the check-in is marked partial either way)")
+    p.add_argument("--no-html", action="store_true", help="do not write the check-in's page (index.html)")
     _project(p)
+
+
+def _ci(p: argparse.ArgumentParser) -> None:
+    """``--junit``, ``--summary`` and ``--page-url`` of ``adjudicate`` and ``nightly`` (analysis.cli.outputs)."""
+    p.add_argument("--junit", metavar="FILE",
+                   help="write the claims as JUnit XML (REJECT a failure, INCONCLUSIVE skipped, ACCEPT passed)")
+    p.add_argument("--summary", metavar="FILE",
+                   help="write a Markdown summary (verdicts, headline numbers, tonight's steps, a link to the page) "
+                        "for a CI job summary or a pull-request comment")
+    p.add_argument("--page-url", metavar="URL",
+                   help="the check-in page's address for the summary's link (default: its path relative to FILE)")
 
 
 def _report(p: argparse.ArgumentParser) -> None:
     p.add_argument("checkin_dir", metavar="CHECKIN_DIR", help="folder holding a check-in's manifest.json")
     p.add_argument("--no-pdf", action="store_true", help="write report.tex only")
+    p.add_argument("--html", action="store_true",
+                   help="also (re)write the check-in's page, index.html in CHECKIN_DIR, from the folder alone")
 
 
 def _adjudicate(p: argparse.ArgumentParser) -> None:
     p.add_argument("checkin_dir", metavar="CHECKIN_DIR", help="folder holding a check-in's manifest.json")
     p.add_argument("--claims", metavar="FILE", help="claims YAML (default: the one the template names)")
     p.add_argument("--fail-on-reject", action="store_true", help="exit 1 when any claim is REJECTed")
+    _ci(p)
 
 
 def _place(p: argparse.ArgumentParser) -> None:
@@ -118,6 +133,9 @@ def _nightly(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fail-on-regression", action="store_true",
                    help="exit 1 when a summary metric of a variant stepped on this night, worse (or in a direction no "
                         "claim calls better) than on the nights before")
+    p.add_argument("--no-html", action="store_true",
+                   help="do not write the check-in's page (index.html) nor the experiment's history index")
+    _ci(p)
     _project(p)
 
 
@@ -142,7 +160,8 @@ COMMANDS: dict[str, tuple[str, Adder, str]] = {
     "init": ("write a starter check-in template from a robot's logs", _init, "analysis.cli.init"),
     "simulate": ("generate a campaign's logs with the demo mission simulator", _simulate, "analysis.cli.simulate"),
     "run": ("run a check-in template over a mission's logs", _run, "analysis.cli.run"),
-    "report": ("write (and compile) the LaTeX run report of a check-in", _report, "analysis.cli.report"),
+    "report": ("write (and compile) the LaTeX run report of a check-in (--html: its page too)", _report,
+               "analysis.cli.report"),
     "adjudicate": ("decide each claim ACCEPT/REJECT/INCONCLUSIVE into CLAIMS.md", _adjudicate, "analysis.cli.adjudicate"),
     "place": ("place a check-in's figures, numbers and verdicts in the wiki", _place, "analysis.cli.place"),
     "wiki-check": ("check the wiki's evidence against the latest metrics", _wiki_check, "analysis.cli.wiki_check"),

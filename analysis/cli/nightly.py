@@ -14,6 +14,10 @@ night go into ``history.json``, which the report's first page and the wiki show.
 cannot be appended (a corrupt database) is said in one line with the way out and makes the
 exit code 1; the report and the wiki go on without it. With ``--fail-on-regression`` a step on
 this night that is worse, or in a direction no claim calls better, exits 1 too.
+
+Last, the check-in's page (``index.html``, :mod:`analysis.publish`) and the experiment's
+history index are written (``--no-html``: neither), and with ``--junit`` / ``--summary`` the
+claims as JUnit XML and the night as Markdown for the CI job that ran it.
 """
 from __future__ import annotations
 
@@ -21,13 +25,13 @@ import argparse
 import os
 import shutil
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from analysis.checkin.orchestrator import CheckinResult, night, run_checkin
 from analysis.checkin.orchestrator.logs import find_logs
 from analysis.checkin.orchestrator.summary import summary_table
-from analysis.cli import EXIT_INCOMPLETE, EXIT_OK
+from analysis.cli import EXIT_INCOMPLETE, EXIT_OK, outputs
 from analysis.cli.demo import ensure_logs, needs_logs, seed_wiki
 from analysis.cli.run import report_problems
 from analysis.contract.records import Verdict
@@ -55,6 +59,9 @@ class NightlyResult:
     wiki_problems: list[Problem]
     history: Appended | None = None  # None: not appended (``history_error`` says why)
     history_error: str | None = None
+    page: Path | None = None         # the check-in's index.html (None: not written, ``page_error`` says why)
+    history_index: Path | None = None
+    page_error: str | None = None
 
 
 def _writable(path: Path) -> bool:
@@ -92,7 +99,7 @@ def preconditions(template: Template, project: Project, *, logs: str | None, wik
 def run_nightly(template: str | Path | None = None, *, logs: str | Path | None = None, date: str | None = None,
                 jobs: int | None = None, scheduler: str | None = None, pdf: bool = True,
                 wiki_dir: str | Path | None = None, progress: bool = True, allow_partial: bool = False,
-                project: str | Path | None = None) -> NightlyResult:
+                project: str | Path | None = None, html: bool = True) -> NightlyResult:
     """Check the preconditions, then run the stages; each raises a CheckinError with a clear
     message on bad input. A partial check-in is adjudicated and reported, never placed."""
     template_path = Path(template) if template else DEMO_TEMPLATE
@@ -112,10 +119,25 @@ def run_nightly(template: str | Path | None = None, *, logs: str | Path | None =
     history, history_error = _append_history(result.checkin_dir)  # before the report: its page 1 shows the steps
     report = write_report(result.checkin_dir, pdf=pdf)
     if result.manifest.partial:
-        return NightlyResult(result, report, verdicts, None, check_wiki(wiki), history, history_error)
-    placed = place(result.checkin_dir, wiki_dir=wiki)
-    return NightlyResult(result, report, verdicts, placed, check_wiki(wiki, checkin_dir=result.checkin_dir),
-                         history, history_error)
+        placed, problems = None, check_wiki(wiki)
+    else:
+        placed = place(result.checkin_dir, wiki_dir=wiki)
+        problems = check_wiki(wiki, checkin_dir=result.checkin_dir)
+    done = NightlyResult(result, report, verdicts, placed, problems, history, history_error)
+    return _publish(done, wiki) if html else done
+
+
+def _publish(done: NightlyResult, wiki: Path) -> NightlyResult:
+    """The experiment's history index (when the night was appended), then the check-in's page
+    linking it, the PDF and the wiki pages placed; a page that cannot be written is said and
+    makes the exit code 1 (every other output stays)."""
+    folder = done.checkin.checkin_dir
+    try:
+        index = outputs.history_index(folder) if done.history is not None else None
+        page = outputs.page(folder, report_pdf=done.report.pdf_path, wiki=wiki)
+    except CheckinError as err:
+        return replace(done, page_error=str(err))
+    return replace(done, page=page, history_index=index)
 
 
 def _append_history(checkin_dir: Path) -> tuple[Appended | None, str | None]:
@@ -127,9 +149,13 @@ def _append_history(checkin_dir: Path) -> tuple[Appended | None, str | None]:
 
 
 def main(args: argparse.Namespace) -> int:
+    for option, value in (("--junit", args.junit), ("--summary", args.summary)):
+        if value and (Path(value).is_dir() or not _writable(Path(value).absolute().parent)):
+            raise NightlyError(f"{option} {value}: cannot be written there (a folder, or its folder is missing or "
+                               "read-only)")
     nightly = run_nightly(args.template, logs=args.logs, date=args.date, jobs=args.jobs, scheduler=args.scheduler,
                           pdf=not args.no_pdf, wiki_dir=args.wiki, allow_partial=args.allow_partial,
-                          project=args.project)
+                          project=args.project, html=not args.no_html)
     checkin = nightly.checkin
     m = checkin.manifest
     print(summary_table(checkin.runs, checkin.records, m.summary_metrics, m.incumbent))
@@ -144,6 +170,8 @@ def main(args: argparse.Namespace) -> int:
     print(f"check-in:  {checkin.checkin_dir}")
     rep = nightly.report
     print(f"report:    {rep.pdf_path or rep.tex_path}" + (f"  (PDF skipped: {rep.pdf_skipped_reason})" if rep.pdf_skipped_reason else ""))
+    if nightly.page is not None:
+        print(f"page:      {nightly.page}" + (f"  (history: {nightly.history_index})" if nightly.history_index else ""))
     if nightly.placed is None:
         print(f"wiki:      not placed: the check-in is partial ({len(m.problems)} problem(s)); the wiki keeps its evidence")
     else:
@@ -159,6 +187,11 @@ def main(args: argparse.Namespace) -> int:
         failures.append("wiki-check found problems")
     else:
         print("wiki-check: OK")
+    if nightly.page_error is not None:
+        print(f"page:      not written: {nightly.page_error}", file=sys.stderr)
+        failures.append(f"the page could not be written: {nightly.page_error}")
+    for path in outputs.ci_outputs(args, checkin.checkin_dir, nightly.verdicts):
+        print(f"wrote:     {path}")
     if rejected and args.fail_on_reject:
         failures.append("a claim was REJECTed (--fail-on-reject)")
     for why in failures:

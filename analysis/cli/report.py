@@ -1,18 +1,24 @@
-"""``checkin report CHECKIN_DIR [--no-pdf]``: the LaTeX run report, compiled to PDF."""
+"""``checkin report CHECKIN_DIR [--no-pdf] [--html]``: the LaTeX run report, compiled to PDF, and
+with ``--html`` the check-in's page (index.html), rebuilt from the folder alone."""
 from __future__ import annotations
 
 import argparse
 import sys
 from pathlib import Path
 
+from analysis.cli import outputs
+from analysis.project import find_project
 from analysis.report.latex import write_report
 
 
 def main(args: argparse.Namespace) -> int:
-    result = write_report(Path(args.checkin_dir), pdf=not args.no_pdf)
+    folder = Path(args.checkin_dir)
+    result = write_report(folder, pdf=not args.no_pdf)
     print(f"wrote {result.tex_path}")
     if result.pdf_path is not None:
         print(f"wrote {result.pdf_path}")
     else:
         print(f"PDF skipped: {result.pdf_skipped_reason}", file=sys.stderr)
+    if args.html:
+        print(f"wrote {outputs.page(folder, report_pdf=result.pdf_path, wiki=find_project().wiki)}")
     return 0

@@ -6,7 +6,7 @@ import sys
 
 from analysis.checkin.orchestrator import CheckinResult, run_checkin
 from analysis.checkin.orchestrator.summary import summary_table
-from analysis.cli import EXIT_INCOMPLETE, EXIT_OK
+from analysis.cli import EXIT_INCOMPLETE, EXIT_OK, outputs
 from analysis.cli.demo import ensure_logs
 from analysis.project import find_project
 from analysis.resources import DEMO_TEMPLATE
@@ -46,4 +46,6 @@ def main(args: argparse.Namespace) -> int:
     m = result.manifest
     print(summary_table(result.runs, result.records, m.summary_metrics, m.incumbent))
     print(f"check-in written to {result.checkin_dir}")
+    if not args.no_html:
+        print(f"page:      {outputs.page(result.checkin_dir, wiki=project.wiki)}")
     return report_problems("run", result, args.allow_partial)

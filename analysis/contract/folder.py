@@ -53,6 +53,7 @@ class Figure:
     headline: bool = False
     zoom_of: str | None = None
     window: str | None = None
+    data: Path | None = None   # the page's data (:mod:`analysis.contract.traces`); None: none written
 
 
 # --- documents -----------------------------------------------------------------------
@@ -313,8 +314,9 @@ def _figures(root: Path, manifest: Manifest, mpath: Path, verify: bool) -> tuple
     for i, fig in enumerate(manifest.figures):
         if not SAFE_NAME_RE.match(fig.name) or ".." in fig.name:
             raise ContractError(f"{mpath}: figures[{i}]: name '{fig.name}' is not a plain file name")
-        files: dict[str, Path | None] = {"png": None}
-        for kind, rel, want in (("png", fig.png, fig.sha256_png), ("pdf", fig.pdf, fig.sha256_pdf)):
+        files: dict[str, Path | None] = {"png": None, "data": None}
+        for kind, rel, want in (("png", fig.png, fig.sha256_png), ("pdf", fig.pdf, fig.sha256_pdf),
+                                ("data", fig.data, fig.sha256_data)):
             if rel is None:
                 continue
             p = resolve_in(root, rel, mpath, f"figures[{i}].{kind}")
@@ -328,7 +330,8 @@ def _figures(root: Path, manifest: Manifest, mpath: Path, verify: bool) -> tuple
         pdf = files["pdf"]
         assert pdf is not None
         out.append(Figure(fig.name, fig.title, fig.description, files["png"], pdf, fig.sha256_png, fig.sha256_pdf,
-                          signal=fig.signal, headline=fig.headline, zoom_of=fig.zoom_of, window=fig.window))
+                          signal=fig.signal, headline=fig.headline, zoom_of=fig.zoom_of, window=fig.window,
+                          data=files["data"]))
     return tuple(out)
 
 

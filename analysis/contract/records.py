@@ -372,7 +372,9 @@ class LogEntry:
 @dataclass(frozen=True)
 class FigureRecord:
     """One overlay of a check-in: its files (relative to the check-in folder) and hashes. A
-    figure only the report shows (a zoom, the first page's copy) has no PNG (``png`` None)."""
+    figure only the report shows (a zoom, the first page's copy) has no PNG (``png`` None) and
+    no page data (``data`` None: the page zooms itself); a check-in written before the page has
+    no ``data`` either."""
 
     name: str
     png: str | None
@@ -386,12 +388,14 @@ class FigureRecord:
     headline: bool = False
     zoom_of: str | None = None    # a zoom of this figure onto ``window``
     window: str | None = None     # the window it shades (a zoom: the window it shows)
+    data: str | None = None       # the HTML page's data (:mod:`analysis.contract.traces`); None: none
+    sha256_data: str | None = None
 
     def to_dict(self) -> dict[str, Json]:
         return {"name": self.name, "png": self.png, "pdf": self.pdf, "title": self.title, "signal": self.signal,
                 "sha256_png": self.sha256_png, "sha256_pdf": self.sha256_pdf, "variants": list(self.variants),
                 "description": self.description, "headline": self.headline, "zoom_of": self.zoom_of,
-                "window": self.window}
+                "window": self.window, "data": self.data, "sha256_data": self.sha256_data}
 
     @classmethod
     def from_dict(cls, data: Any, where: str) -> FigureRecord:
@@ -399,10 +403,13 @@ class FigureRecord:
         png, sha_png = d.opt_text("png"), d.opt_text("sha256_png")
         if (png is None) != (sha_png is None):
             raise ContractError(f"{where}: png and sha256_png go together")
+        data, sha_data = d.opt_text("data"), d.opt_text("sha256_data")
+        if (data is None) != (sha_data is None):
+            raise ContractError(f"{where}: data and sha256_data go together")
         return cls(name=d.text("name"), png=png, pdf=d.text("pdf"), title=d.text("title"), signal=d.text("signal"),
                    sha256_png=sha_png, sha256_pdf=d.text("sha256_pdf"), variants=d.texts("variants"),
                    description=d.opt_text("description") or "", headline=d.flag("headline", False),
-                   zoom_of=d.opt_text("zoom_of"), window=d.opt_text("window"))
+                   zoom_of=d.opt_text("zoom_of"), window=d.opt_text("window"), data=data, sha256_data=sha_data)
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -76,13 +76,17 @@ def envelope(t_s: np.ndarray, y: np.ndarray, buckets: int = BUCKETS) -> Envelope
 @dataclass(frozen=True)
 class Band:
     """A variant's runs on one time grid: the median line over its runs and the band from the
-    lowest to the highest value any run reached there; ``runs`` how many runs it holds."""
+    lowest to the highest value any run reached there; ``runs`` how many runs it holds.
+    ``lo_run`` / ``hi_run``: per point, the index (into the traces given) of the run that
+    reached ``lo`` / ``hi`` there (-1: none did, a gap), so a reader can say which seed dived."""
 
     t_s: np.ndarray
     mid: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
     runs: int
+    lo_run: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int32))
+    hi_run: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int32))
 
 
 def grid(traces: Sequence[Envelope], size: int = BUCKETS) -> np.ndarray:
@@ -97,30 +101,41 @@ def grid(traces: Sequence[Envelope], size: int = BUCKETS) -> np.ndarray:
     return np.linspace(t0, t1, size + 1)
 
 
-def aggregate(traces: Sequence[Envelope], edges: np.ndarray) -> Band:
+def _which(values: np.ndarray, pick: str) -> np.ndarray:
+    """Per column of ``values`` (runs x cells), the row of its min / max (-1: all NaN)."""
+    filled = np.where(np.isnan(values), np.inf if pick == "min" else -np.inf, values)
+    rows = np.argmin(filled, axis=0) if pick == "min" else np.argmax(filled, axis=0)
+    return np.where(np.all(np.isnan(values), axis=0), -1, rows).astype(np.int32)
+
+
+def aggregate(traces: Sequence[Envelope], edges: np.ndarray, *, regrid_one: bool = False) -> Band:
     """A variant's runs on one time grid: the median of the runs' lines and the band from the
     lowest to the highest value any run reached.
 
-    One run is its own envelope, as it is. Several runs are put on the cells of ``edges``
-    (:func:`grid`): each run's line is interpolated at the cell centres (within the run's time
-    span; NaN outside it), its band edges too, widened to the extremes of the run's points
-    inside the cell, so a one-point dip stays in the band whatever the grid.
+    One run is its own envelope, as it is (unless ``regrid_one``: then it is put on the grid
+    like several, as the HTML page needs every variant of a figure on one time axis). Several
+    runs are put on the cells of ``edges`` (:func:`grid`): each run's line is interpolated at
+    the cell centres (within the run's time span; NaN outside it), its band edges too, widened
+    to the extremes of the run's points inside the cell, so a one-point dip stays in the band
+    whatever the grid. ``lo_run`` / ``hi_run`` index ``traces`` (empty ones included).
     """
-    live = [tr for tr in traces if len(tr.t_s)]
-    if len(live) == 1:
-        tr = live[0]
-        return Band(tr.t_s, tr.y, tr.lo, tr.hi, len(traces))
+    live = [(i, tr) for i, tr in enumerate(traces) if len(tr.t_s)]
+    if len(live) == 1 and not regrid_one:
+        i, tr = live[0]
+        which = np.where(np.isnan(tr.lo), -1, i).astype(np.int32)
+        return Band(tr.t_s, tr.y, tr.lo, tr.hi, len(traces), which, which.copy())
     cells = len(edges) - 1
     if cells < 1 or not live:
         empty = np.zeros(0)
-        return Band(empty, empty, empty, empty, len(traces))
+        none = np.zeros(0, dtype=np.int32)
+        return Band(empty, empty, empty, empty, len(traces), none, none)
     centres = (edges[:-1] + edges[1:]) / 2
     mids = np.full((len(live), cells), np.nan)
     los = np.full((len(live), cells), np.nan)
     his = np.full((len(live), cells), np.nan)
-    for i, tr in enumerate(live):
+    for k, (_, tr) in enumerate(live):
         inside = (centres >= tr.t_s[0]) & (centres <= tr.t_s[-1])
-        mids[i, inside] = np.interp(centres[inside], tr.t_s, tr.y)
+        mids[k, inside] = np.interp(centres[inside], tr.t_s, tr.y)
         lo = np.where(inside, np.interp(centres, tr.t_s, tr.lo), np.nan)
         hi = np.where(inside, np.interp(centres, tr.t_s, tr.hi), np.nan)
         cell = np.clip(np.searchsorted(edges, tr.t_s, side="right") - 1, 0, cells - 1)
@@ -129,11 +144,14 @@ def aggregate(traces: Sequence[Envelope], edges: np.ndarray) -> Band:
         hi = np.where(np.isnan(hi), -np.inf, hi)
         np.minimum.at(lo, cell[ok], tr.lo[ok])
         np.maximum.at(hi, cell[ok], tr.hi[ok])
-        los[i] = np.where(np.isfinite(lo), lo, np.nan)
-        his[i] = np.where(np.isfinite(hi), hi, np.nan)
+        los[k] = np.where(np.isfinite(lo), lo, np.nan)
+        his[k] = np.where(np.isfinite(hi), hi, np.nan)
+    index = np.asarray([i for i, _ in live], dtype=np.int32)
+    lo_k, hi_k = _which(los, "min"), _which(his, "max")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN cells: gaps
         mid = np.nanmedian(mids, axis=0)
         lo_all = np.nanmin(los, axis=0)
         hi_all = np.nanmax(his, axis=0)
-    return Band(centres, mid, lo_all, hi_all, len(traces))
+    return Band(centres, mid, lo_all, hi_all, len(traces), np.where(lo_k >= 0, index[lo_k], -1).astype(np.int32),
+                np.where(hi_k >= 0, index[hi_k], -1).astype(np.int32))

@@ -39,7 +39,6 @@ from analysis.plots.text import short_name
 from analysis.provenance import stamp
 from analysis.report import history_view
 from analysis.report.claims import evaluate
-from analysis.report.distributions import distribution_figure, zooms
 from analysis.report.render import (
     TexSafe,
     number_form,
@@ -50,6 +49,7 @@ from analysis.report.render import (
     tex_num,
     tex_number,
 )
+from analysis.views.distributions import distribution_figure, zooms
 
 #: Seconds latexmk may run before the compile is abandoned.
 COMPILE_TIMEOUT_S = 180.0

@@ -31,9 +31,11 @@ from analysis.errors import CheckinError
 from analysis.fsutil import atomic_write_many, clear_stale_temps, file_lock
 from analysis.provenance import sha256_bytes
 from analysis.report.evidence import (
+    PROVENANCE_RE,
     Block,
     asset_name,
     check_name,
+    parse_attrs,
     parse_page,
     provenance,
     render_body,
@@ -209,3 +211,23 @@ def place(checkin_dir: Path, *, wiki_dir: Path) -> PlaceResult:
         # all staged before any is renamed in: a full disk leaves the whole wiki as it was
         result.changed.extend(atomic_write_many(changed))
     return result
+
+
+def pages_placed_from(checkin_dir: Path, wiki: Path) -> list[Path]:
+    """The wiki's pages holding an evidence block placed from the check-in ``checkin_dir`` (its
+    provenance marker names that folder): what the check-in's HTML page links to."""
+    if not wiki.is_dir():
+        return []
+    target = Path(checkin_dir).resolve()
+    found = []
+    for page in wiki_pages(wiki):
+        try:
+            text = page.read_text(encoding="utf-8", errors="replace")
+        except OSError:
+            continue
+        for m in PROVENANCE_RE.finditer(text):
+            ref = parse_attrs(m.group("attrs")).get("checkin")
+            if ref and resolve_checkin_ref(ref, wiki).resolve() == target:
+                found.append(page)
+                break
+    return found

@@ -40,7 +40,7 @@ from analysis.schema.template import Template
 _NUMPY = orjson.OPT_SERIALIZE_NUMPY
 
 #: Bump when the figures drawn from the same results change: it keys the figure cache.
-FIGURES_VERSION = "5"
+FIGURES_VERSION = "6"  # 6: each overlay's page data (figures/<name>.json) beside it
 
 
 def _digest(parts: object) -> str:
@@ -175,7 +175,7 @@ def figures_cached(draw: Draw, folder: Path, cache: Path | None, key: str) -> li
         listed = [FigureRecord.from_dict(x, f"{entry}/figures.json") for x in json.loads((entry / "figures.json").read_text())]
         copies: dict[Path, bytes] = {}
         for fig in listed:
-            for rel, want in ((fig.png, fig.sha256_png), (fig.pdf, fig.sha256_pdf)):
+            for rel, want in ((fig.png, fig.sha256_png), (fig.pdf, fig.sha256_pdf), (fig.data, fig.sha256_data)):
                 if rel is None:
                     continue
                 data = (entry / Path(rel).name).read_bytes()
@@ -186,7 +186,7 @@ def figures_cached(draw: Draw, folder: Path, cache: Path | None, key: str) -> li
         figures = draw(folder)
         with contextlib.suppress(OutputError, OSError):
             for fig in figures:
-                for rel in (r for r in (fig.png, fig.pdf) if r is not None):
+                for rel in (r for r in (fig.png, fig.pdf, fig.data) if r is not None):
                     atomic_write_bytes(entry / Path(rel).name, (folder / Path(rel).name).read_bytes())
             atomic_write_text(entry / "figures.json", json.dumps([f.to_dict() for f in figures]))  # last: marks it whole
         return figures

@@ -43,13 +43,19 @@ def drawable(reducer: str) -> bool:
     return level_of(reducer) is not None or reducer in _FRACTIONS or reducer in _IN_UNIT
 
 
+def in_signal_unit(reducer: str) -> bool:
+    """A metric whose value (and a gate's bound on it) is a value of its signal: a line on the
+    signal's overlay (a percentile, an extreme, a mean), not a fraction or a duration."""
+    return level_of(reducer) is not None or reducer in _IN_UNIT
+
+
 @dataclass(frozen=True)
 class _Metric:
     name: str
     record: MetricRecord
 
 
-def _styles(checkin: Checkin) -> dict[str, Style]:
+def styles(checkin: Checkin) -> dict[str, Style]:
     """The check-in's figure styles (the same colours as its overlays)."""
     reference = next((dict(r.regime) for r in checkin.runs if r.variant == checkin.incumbent), None)
     dashed = {r.variant for r in checkin.runs if reference is not None and dict(r.regime) != reference}
@@ -115,7 +121,7 @@ def distribution_figure(checkin: Checkin, verdict: Verdict, labels: Mapping[str,
     Args:
         labels: variant -> how the report prints it (shortened names).
     """
-    styles = _styles(checkin)
+    palette = styles(checkin)
     runs = {verdict.candidate: list(verdict.candidate_runs), verdict.incumbent: list(verdict.incumbent_runs)}
     panels = []
     for (signal, window), metrics in _groups(checkin, verdict).items():
@@ -123,18 +129,18 @@ def distribution_figure(checkin: Checkin, verdict: Verdict, labels: Mapping[str,
         unit = ""
         for variant in (verdict.incumbent, verdict.candidate):
             sketches = checkin.distribution(variant, signal, window, runs[variant])
-            if not sketches or variant not in styles:
+            if not sketches or variant not in palette:
                 continue
             unit = sketches[0].unit
             x, f, lo, hi = pooled(checkin.levels, [(d.quantiles, d.n) for d in sketches])
-            st = styles[variant]
+            st = palette[variant]
             curves.append(Curve(labels.get(variant, variant), st.colour, st.linestyle, max(1.4, st.linewidth * 0.8),
                                 x, f, lo, hi, len(sketches), sum(d.n for d in sketches)))
         if not curves:
             continue
         names = ", ".join(m.name for m in metrics)
         panels.append(Panel(title=f"{signal} in {window} ({names})", xlabel=f"{signal} [{unit}]" if unit else signal,
-                            curves=tuple(curves), marks=tuple(_marks(checkin, verdict, metrics, styles, runs))))
+                            curves=tuple(curves), marks=tuple(_marks(checkin, verdict, metrics, palette, runs))))
     if not panels:
         return None
     return DistributionFigure(title=f"{verdict.claim_id}: distributions of the claimed metrics' signals", panels=tuple(panels))
