@@ -219,17 +219,21 @@
     function hover(u) {
       const i = u.cursor.idx, top = u.cursor.top;
       if (i == null || top == null || top < 0) { tip.hidden = true; return; }
-      let best = null, bestD = Infinity;
+      // the line nearest the cursor; past a few pixels from every line, the narrowest band it is in
+      let best = null, bestD = Infinity, band = null, bandW = Infinity;
       for (const m of meta) {
         if (!u.series[m.idx].show) continue;
         const v = m.mid[i];
         if (v == null) continue;
         const py = u.valToPos(v, "y");
-        const ly = m.lo[i] != null ? u.valToPos(m.lo[i], "y") : py, hy = m.hi[i] != null ? u.valToPos(m.hi[i], "y") : py;
-        const inside = top >= Math.min(ly, hy) - 3 && top <= Math.max(ly, hy) + 3;
-        const d = inside ? Math.abs(top - py) * 0.5 : Math.min(Math.abs(top - py), Math.abs(top - ly), Math.abs(top - hy));
+        const d = Math.abs(top - py);
         if (d < bestD) { bestD = d; best = m; }
+        if (m.lo[i] != null && m.hi[i] != null) {
+          const ly = u.valToPos(m.lo[i], "y"), hy = u.valToPos(m.hi[i], "y");
+          if (top >= Math.min(ly, hy) && top <= Math.max(ly, hy) && Math.abs(ly - hy) < bandW) { bandW = Math.abs(ly - hy); band = m; }
+        }
       }
+      if (bestD > 8 && band !== null) { best = band; bestD = 0; }
       if (best === null || bestD > 40) { tip.hidden = true; return; }
       const b = best.band;
       tip.textContent = "";
@@ -271,7 +275,7 @@
       items[v].classList.toggle("off", !show);
     }
     if (fig.spans.length && fig.window) legendItem(legend, fig.window + " window", "box", "#999999", null);
-    refs.forEach(function (r) { legendItem(legend, r.label, r.dash.length > 2 ? "dash" : "dot", r.colour, null); });
+    refs.forEach(function (r) { legendItem(legend, r.label, r.kind === "gate" ? "dash" : "dot", r.colour, null); });
 
     const reset = frame.querySelector("button.reset");
     if (reset) reset.addEventListener("click", function () { u.setScale("x", { min: full[0], max: full[1] }); });

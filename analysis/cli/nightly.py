@@ -132,9 +132,11 @@ def _publish(done: NightlyResult, wiki: Path) -> NightlyResult:
     linking it, the PDF and the wiki pages placed; a page that cannot be written is said and
     makes the exit code 1 (every other output stays)."""
     folder = done.checkin.checkin_dir
-    try:
-        index = outputs.history_index(folder) if done.history is not None else None
-        page = outputs.page(folder, report_pdf=done.report.pdf_path, wiki=wiki)
+    try:  # the page first, linking the index it is about to get; the index then links tonight's page
+        index = outputs.history_index_path(folder) if done.history is not None else None
+        page = outputs.page(folder, report_pdf=done.report.pdf_path, wiki=wiki, history_index=index)
+        if index is not None:
+            outputs.history_index(folder)
     except CheckinError as err:
         return replace(done, page_error=str(err))
     return replace(done, page=page, history_index=index)

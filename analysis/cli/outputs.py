@@ -11,11 +11,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from analysis.contract.folder import load_checkin
-from analysis.contract.layout import output_root_of
+from analysis.contract.layout import history_figures_dir, output_root_of
 from analysis.contract.records import Verdict
 from analysis.history.series import nights
 from analysis.history.store import open_store
-from analysis.publish.history_index import write_history_index
+from analysis.publish.history_index import INDEX, write_history_index
 from analysis.publish.junit import write_junit
 from analysis.publish.page import Links, default_links, write_page
 from analysis.publish.summary import write_summary
@@ -23,14 +23,23 @@ from analysis.report.placer import pages_placed_from
 
 
 def page(checkin_dir: Path, *, report_pdf: Path | None = None, wiki: Path | None = None,
-         wiki_pages: Sequence[Path] | None = None) -> Path:
+         wiki_pages: Sequence[Path] | None = None, history_index: Path | None = None) -> Path:
     """Write the check-in's ``index.html``: linked to its PDF (default: where the layout puts it,
     when compiled), the wiki pages holding its evidence (default: found in ``wiki``) and the
-    experiment's history index."""
+    experiment's history index (default: when it exists)."""
     base = default_links(load_checkin(checkin_dir, verify_figures=False))
     pages = tuple(wiki_pages) if wiki_pages is not None else tuple(pages_placed_from(checkin_dir, wiki) if wiki else ())
     return write_page(checkin_dir, links=Links(report_pdf=report_pdf or base.report_pdf, wiki_pages=pages,
-                                               history_index=base.history_index, trend_png=base.trend_png))
+                                               history_index=history_index or base.history_index,
+                                               trend_png=base.trend_png))
+
+
+def history_index_path(checkin_dir: Path) -> Path | None:
+    """Where the history index of the check-in's experiment goes (None: not in the dated layout)."""
+    root = output_root_of(checkin_dir)
+    if root is None:
+        return None
+    return history_figures_dir(root, load_checkin(checkin_dir, verify_figures=False).experiment) / INDEX
 
 
 def history_index(checkin_dir: Path) -> Path | None:

@@ -69,15 +69,22 @@ def visible(text: object, *, prose: bool = False) -> str:
 def _finalize(value: Any) -> Any:
     if isinstance(value, Markup) or not isinstance(value, str):
         return value
-    return visible(value, prose=True)
+    return visible(value)
+
+
+def _prose(value: Any) -> Markup:
+    """Prose (a description, a reason): its tabs and line breaks kept as HTML whitespace."""
+    return Markup.escape(visible(value, prose=True))
 
 
 def environment() -> SandboxedEnvironment:
-    """The sandboxed, autoescaping environment of the page templates (undefined names fail)."""
+    """The sandboxed, autoescaping environment of the page templates (undefined names fail).
+    Every printed string is :func:`visible` (a name: every control character as its picture);
+    ``|prose`` keeps a description's tabs and line breaks."""
     env = SandboxedEnvironment(loader=jinja2.FileSystemLoader(str(TEMPLATES_DIR)), autoescape=True,
                                undefined=jinja2.StrictUndefined, finalize=_finalize, trim_blocks=True,
                                lstrip_blocks=True, keep_trailing_newline=True)
-    env.filters["name"] = lambda v: visible(v)
+    env.filters["prose"] = _prose
     return env
 
 

@@ -35,7 +35,9 @@ def test_unchanged_checkin_copies_figures_and_a_bad_entry_is_redrawn(two_logs: P
     first = run_checkin(DEMO_TEMPLATE, logs=two_logs, out=tmp_path / "c1", cache_dir=cache, jobs=1, progress=False)
     assert len(calls) == 1
     drawn = _figure_bytes(first.checkin_dir)
-    assert len(drawn) == sum(1 + (f.png is not None) for f in first.manifest.figures) > 0
+    assert len(drawn) == sum(1 + (f.png is not None) + (f.data is not None) for f in first.manifest.figures) > 0
+    assert sum(f.data is not None for f in first.manifest.figures) == len(first.manifest.figures) - sum(
+        bool(f.zoom_of or f.headline) for f in first.manifest.figures)  # every overlay has its page data
 
     second = run_checkin(DEMO_TEMPLATE, logs=two_logs, out=tmp_path / "c2", cache_dir=cache, jobs=1, progress=False)
     assert len(calls) == 1, "an unchanged check-in drew its figures again"
@@ -43,8 +45,8 @@ def test_unchanged_checkin_copies_figures_and_a_bad_entry_is_redrawn(two_logs: P
     assert _figure_bytes(second.checkin_dir) == drawn
     assert second.manifest.figures == first.manifest.figures
     for fig in second.manifest.figures:  # the manifest's hashes are those of the copied files
-        for rel, want in ((fig.png, fig.sha256_png), (fig.pdf, fig.sha256_pdf)):
-            if rel is None:  # a figure only the report shows: no PNG
+        for rel, want in ((fig.png, fig.sha256_png), (fig.pdf, fig.sha256_pdf), (fig.data, fig.sha256_data)):
+            if rel is None:  # a figure only the report shows: no PNG, no page data
                 assert want is None and (fig.zoom_of or fig.headline)
                 continue
             assert hashlib.sha256((second.checkin_dir / rel).read_bytes()).hexdigest() == want
