@@ -165,7 +165,9 @@ def draw(fig_spec: DistributionFigure) -> Figure:
                     handles.append(Line2D([], [], color=m.colour, ls=m.style, lw=1.1))
                 labels.append(plain(short_name(m.label, 70)))
     lcols, lrows = legend_layout(labels)
-    panel_in, title_in = 2.15, (TITLE_PT * 1.4 + 6) / 72
+    # the title on up to two lines, never cut mid-phrase (a long claim id is shortened first)
+    title = wrap(plain(fig_spec.title), chars(WIDTH_IN - 0.7, TITLE_PT), 2)
+    panel_in, title_in = 2.15, (TITLE_PT * 1.4 * (title.count("\n") + 1) + 6) / 72
     legend_in = lrows * TICK_PT * 1.55 / 72 + 0.1
     height = title_in + rows * (panel_in + 0.05) + legend_in + 0.05
     fig = plt.figure(figsize=(WIDTH_IN, height), dpi=150)
@@ -178,8 +180,7 @@ def draw(fig_spec: DistributionFigure) -> Figure:
         y0 = height - title_in - (row + 1) * (panel_in + 0.05) + 0.5
         ax = fig.add_axes((x0 / WIDTH_IN, y0 / height, width / WIDTH_IN, axes_h / height))
         _draw_panel(ax, p, width, axes_h)
-    fig.text(left / WIDTH_IN, 1 - 3 / 72 / height, wrap(plain(fig_spec.title), chars(WIDTH_IN - 0.7, TITLE_PT), 1), fontsize=TITLE_PT,
-             ha="left", va="top")
+    fig.text(left / WIDTH_IN, 1 - 3 / 72 / height, title, fontsize=TITLE_PT, ha="left", va="top")
     if handles:
         fig.legend(handles, labels, loc="lower left", bbox_to_anchor=(left / WIDTH_IN - 0.01, 0.01), ncol=lcols,
                    fontsize=TICK_PT, frameon=False, borderaxespad=0.0, handlelength=2.2, columnspacing=1.2)

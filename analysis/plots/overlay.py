@@ -71,8 +71,12 @@ def pyplot() -> Any:
 #: Okabe & Ito (2008), without black, which marks the incumbent.
 OKABE_ITO = ("#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#F0E442", "#999999")
 INCUMBENT_COLOUR = "#000000"
-#: reference lines (floors): distinct from each other and from the variants' solid lines
-_HLINE_STYLES = [("#D55E00", ":"), ("#0072B2", "-."), ("#009E73", (0, (1, 3)))]
+#: reference lines (floors, limits): a dark grey no variant is drawn in (palette colours were
+#: mistaken for a variant: a limit line in vermillion beside a variant in orange), told apart
+#: from each other by their dash patterns, all unlike the variants' solid and dashed lines
+REFERENCE_COLOUR = "#404040"
+_HLINE_STYLES = [(REFERENCE_COLOUR, ":"), (REFERENCE_COLOUR, "-."), (REFERENCE_COLOUR, (0, (1, 3))),
+                 (REFERENCE_COLOUR, (0, (5, 2, 1, 2, 1, 2)))]
 
 #: The report's text width (A4, 2 cm margins): figures are drawn at the size they are printed.
 WIDTH_IN = 6.69

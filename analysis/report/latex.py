@@ -277,14 +277,20 @@ def build_context(checkin: Checkin, verdicts: Sequence[Verdict], recorded: bool,
     overlays = [x for x in entries if not ((fig := checkin.figure(x["name"]) or _NOFIG).zoom_of or fig.headline)]
     headline = next((x for x in entries if (checkin.figure(x["name"]) or _NOFIG).headline), None)
     claims = _claims(verdicts, names)
+    # a zoom is drawn once, in the first claim's section that shows it; its caption names every
+    # claim it is shown for (the later ones refer to it), not only the first
+    users: dict[str, list[str]] = {}
+    for c in claims:
+        for z in placed.zooms.get(c["claim_id"], []):
+            users.setdefault(z, []).append(c["id_short"])
     shown: set[str] = set()
     for c in claims:
         cid = c["claim_id"]
         c["distribution"] = TexSafe(placed.distributions[cid]) if cid in placed.distributions else None
         c["dist_label"] = _label(f"dist-{len(shown)}-{cid}")
         wanted = [z for z in placed.zooms.get(cid, []) if z in files]
-        # a zoom an earlier claim shows already is referred to, not drawn again
-        c["zooms"] = [{**_figure_entry(checkin, z, files[z]), "label": _label(z)} for z in wanted if z not in shown]
+        c["zooms"] = [{**_figure_entry(checkin, z, files[z]), "label": _label(z), "claims": users.get(z, []),
+                       "window": (checkin.figure(z) or _NOFIG).window or ""} for z in wanted if z not in shown]
         c["zoom_refs"] = [_label(z) for z in wanted if z in shown]
         shown.update(wanted)
     headline_table = _headline(checkin, verdicts, names)
@@ -304,7 +310,9 @@ def build_context(checkin: Checkin, verdicts: Sequence[Verdict], recorded: bool,
         "report": stamp(), "schema_version": m.schema_version,
     }
     n_cols = len(headline_table["columns"])
-    context["headline_width"] = f"{0.78 / max(1, n_cols) - 0.004:.3f}"
+    # the value columns share what the variant column (0.2) leaves, their padding (2 \tabcolsep each,
+    # the outer ones dropped by @{}) taken from it: the table is exactly the text width
+    context["headline_width"] = TexSafe(f"\\dimexpr 0.8\\linewidth/{max(1, n_cols)} - 2\\tabcolsep\\relax")
     context["names"] = names.listing()  # last: every name above has been printed
     return context
 
@@ -312,6 +320,7 @@ def build_context(checkin: Checkin, verdicts: Sequence[Verdict], recorded: bool,
 @dataclass(frozen=True)
 class _NoFigure:
     zoom_of: str | None = None
+    window: str | None = None
     headline: bool = False
 
 

@@ -18,6 +18,7 @@ from analysis.contract.folder import Checkin
 from analysis.contract.records import MetricRecord, Verdict
 from analysis.plots.distribution import Curve, DistributionFigure, Mark, Panel, pooled
 from analysis.plots.overlay import Style, assign_styles
+from analysis.plots.text import short_name
 
 #: reducers whose value is a point of the ECDF: the level it sits at
 _LEVELS = {"median": 0.5, "min": 0.0, "max": 1.0}
@@ -26,6 +27,8 @@ _FRACTIONS = {"frac_below": "below", "frac_above": "above"}
 #: reducers whose value (and bound) is in the signal's unit, without a level
 _IN_UNIT = {"mean", "rms", "max_abs"}
 GATE_COLOUR = "#C00000"
+#: Characters of a claim id in a distribution figure's title (the caption prints it whole).
+CLAIM_IN_TITLE = 48
 FLOOR_COLOUR = "#555555"
 LEVEL_COLOUR = "#999999"
 
@@ -143,7 +146,9 @@ def distribution_figure(checkin: Checkin, verdict: Verdict, labels: Mapping[str,
                             curves=tuple(curves), marks=tuple(_marks(checkin, verdict, metrics, palette, runs))))
     if not panels:
         return None
-    return DistributionFigure(title=f"{verdict.claim_id}: distributions of the claimed metrics' signals", panels=tuple(panels))
+    # the claim id shortened (start and end kept) so the phrase after it always prints whole
+    return DistributionFigure(title=f"{short_name(verdict.claim_id, CLAIM_IN_TITLE)}: distributions of the claimed "
+                                    "metrics' signals", panels=tuple(panels))
 
 
 def zooms(checkin: Checkin, verdict: Verdict) -> list[str]:

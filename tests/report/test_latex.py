@@ -49,7 +49,7 @@ def test_report_layout_and_content(checkin_dir: Path) -> None:
     # numbers come from metrics.json: 0.107 vs 0.178 is -39.9 %, coloured better (a claim says lower)
     assert "\\textcolor{better}{$-39.9$\\,\\%}" in page1
     # the claims' sections, each with its distribution figure drawn from distributions.json
-    section = rest.split(tex_escape("low_onset_beats_incumbent"))[1][:6000]
+    section = rest.split(tex_escape("low_onset_beats_incumbent"), 1)[1].split("\\subsection{")[0]
     assert "\\REJECT{}" in section and "FAILS" in section
     dist = re.search(r"\\includegraphics\[width=\\linewidth\]\{(dist01-[A-Za-z0-9-]+\.pdf)\}", section)
     assert dist and (res.tex_path.parent / dist.group(1)).is_file()

@@ -40,7 +40,7 @@ from analysis.schema.template import Template
 _NUMPY = orjson.OPT_SERIALIZE_NUMPY
 
 #: Bump when the figures drawn from the same results change: it keys the figure cache.
-FIGURES_VERSION = "6"  # 6: each overlay's page data (figures/<name>.json) beside it
+FIGURES_VERSION = "7"  # 6: the page data beside each overlay; 7: reference lines in grey, not a palette colour
 
 
 def _digest(parts: object) -> str:
