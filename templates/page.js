@@ -2,9 +2,10 @@
  *
  * Draws every overlay and every claim's distributions with uPlot (inlined before this script)
  * from the JSON in #checkin-data. Names from logs and templates reach the DOM only as text
- * (textContent), never as markup. When every plot has drawn, window.checkinPage says so
- * ({ready, plots, renderMs}) and <html data-ready="1"> is set (the browser tests and the
- * benchmark wait for it).
+ * (textContent), never as markup. When every plot has drawn (one animation frame after the
+ * script), window.checkinPage says so ({ready, readyAt: ms since navigation start, scriptMs,
+ * renderMs: since this script started, timings: per plot}) and <html data-ready="1"> is set
+ * (the browser tests and bench/bench_page.py wait for it).
  */
 (function () {
   "use strict";
@@ -80,7 +81,13 @@
       });
     };
   }
-  function width(frame) { return Math.max(320, Math.min(frame.clientWidth || 1000, 1200)); }
+  // every overlay frame is as wide as the main column: measured once (reading a width per plot
+  // after inserting the one before forces a layout of the whole page each time)
+  let frameWidth = null;
+  function width(frame, fresh) {
+    if (frameWidth === null || fresh) frameWidth = frame.clientWidth || 1000;
+    return Math.max(320, Math.min(frameWidth, 1200));
+  }
 
   // --- shared plot pieces -------------------------------------------------------------
   const SHADE = "rgba(150,150,150,0.18)";
@@ -288,6 +295,11 @@
   }
 
   // --- a claim's distribution panel ----------------------------------------------------
+  let panelWidth = null;
+  function distWidth(target) {
+    if (panelWidth === null) panelWidth = target.clientWidth || 560;
+    return Math.max(320, Math.min(panelWidth, 640));
+  }
   function distribution(claimIndex, panelIndex, p) {
     const frame = document.querySelector('.claim-dists[data-claim="' + claimIndex + '"] .dist-frame[data-panel="' + panelIndex + '"]');
     const target = frame.querySelector(".plot"), legend = frame.querySelector(".legend");
@@ -330,7 +342,7 @@
       ctx.restore();
     };
     const u = new uPlot({
-      width: Math.max(320, Math.min(target.clientWidth || 560, 640)), height: 260, legend: { show: false },
+      width: distWidth(target), height: 260, legend: { show: false },
       cursor: { drag: { x: true, y: false }, points: { show: false } },
       scales: { x: log ? { time: false, distr: 3 } : { time: false }, y: { range: [-0.02, 1.02] } },
       axes: [{ label: p.xlabel, labelSize: 22, values: ticks(log) },
@@ -380,19 +392,24 @@
   // --- go --------------------------------------------------------------------------------
   try {
     const data = JSON.parse(document.getElementById("checkin-data").textContent);
-    data.figures.forEach(overlay);
-    data.distributions.forEach(function (d, ci) { d.panels.forEach(function (p, pi) { distribution(ci, pi, p); }); });
+    page.timings = [];
+    const timed = function (what, draw) { const t0 = performance.now(); draw(); page.timings.push([what, performance.now() - t0]); };
+    data.figures.forEach(function (f) { timed(f.name, function () { overlay(f); }); });
+    data.distributions.forEach(function (d, ci) {
+      d.panels.forEach(function (p, pi) { timed("dist " + ci + "." + pi, function () { distribution(ci, pi, p); }); });
+    });
     const table = document.getElementById("headline-table");
     if (table) sortable(table);
     window.addEventListener("resize", function () {
       for (const p of page.plots) {
         const frame = p.u.root.closest("figure");
-        p.u.setSize({ width: width(frame), height: 340 });
+        p.u.setSize({ width: width(frame, true), height: 340 });
       }
     });
   } catch (err) {
     fail(err);
   }
+  page.scriptMs = performance.now() - started;
   requestAnimationFrame(function () {
     page.renderMs = performance.now() - started;
     page.readyAt = performance.now();

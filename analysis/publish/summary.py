@@ -29,7 +29,7 @@ REASON_CHARS = 300
 NAME_CHARS = 60
 #: Markdown punctuation that can change how text inline prints (a name never starts a line here)
 _MD_SPECIAL = re.compile(r"([\\`*_{}\[\]|~])")
-VERDICT_MARK = {"ACCEPT": "✅ ACCEPT", "REJECT": "❌ REJECT", "INCONCLUSIVE": "⚠️ INCONCLUSIVE"}
+VERDICT_MARK = {"REJECT": "❌ REJECT", "INCONCLUSIVE": "⚠️ INCONCLUSIVE", "ACCEPT": "✅ ACCEPT"}
 
 
 def md(text: object, limit: int | None = None) -> str:
