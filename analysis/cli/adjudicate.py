@@ -3,10 +3,12 @@ every claim's verdict; the check-in's page, when it has one, is rewritten with t
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
-from analysis.cli import outputs
+from analysis.cli import EXIT_INCOMPLETE, EXIT_OK, outputs
 from analysis.contract.layout import CheckinPaths
+from analysis.errors import CheckinError
 from analysis.project import find_project
 from analysis.publish.page import PAGE
 from analysis.report.claims import REJECT, adjudicate
@@ -19,10 +21,15 @@ def main(args: argparse.Namespace) -> int:
         print(f"{args.checkin_dir}: no claims declared")
     for v in verdicts:
         print(f"{v.claim_id}: {v.verdict}: {'; '.join(v.reasons)}")
+    code = EXIT_OK
     if (CheckinPaths(folder).folder / PAGE).is_file():  # the page shows the verdicts just recorded
-        outputs.page(folder, wiki=find_project().wiki)
+        try:
+            outputs.page(folder, wiki=find_project().wiki)
+        except CheckinError as err:  # the verdicts are recorded: say so, exit 1, keep going
+            print(f"checkin adjudicate: the page was not rewritten: {err}", file=sys.stderr)
+            code = EXIT_INCOMPLETE
     for path in outputs.ci_outputs(args, folder, verdicts):
         print(f"wrote {path}")
     if args.fail_on_reject and any(v.verdict == REJECT for v in verdicts):
-        return 1
-    return 0
+        return EXIT_INCOMPLETE
+    return code

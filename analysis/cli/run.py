@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 
 from analysis.checkin.orchestrator import CheckinResult, run_checkin
@@ -38,14 +39,14 @@ def main(args: argparse.Namespace) -> int:
     template = load_template(template_path)
     project = find_project(args.project, template=template.path)
     ensure_logs(template, args.logs, project)
+    # the page is written into the staging folder: it is swapped in with the check-in, or neither is
+    page = None if args.no_html else functools.partial(outputs.page, wiki=project.wiki)
     result = run_checkin(
         template_path, logs=args.logs, out=args.out, jobs=args.jobs, scheduler=args.scheduler,
         cache_dir=False if args.no_cache else args.cache, date=args.date, allow_partial=args.allow_partial,
-        project=project,
+        project=project, finish=page,
     )
     m = result.manifest
     print(summary_table(result.runs, result.records, m.summary_metrics, m.incumbent))
-    print(f"check-in written to {result.checkin_dir}")
-    if not args.no_html:
-        print(f"page:      {outputs.page(result.checkin_dir, wiki=project.wiki)}")
+    print(f"check-in written to {result.checkin_dir}" + ("" if args.no_html else " (its page: index.html)"))
     return report_problems("run", result, args.allow_partial)

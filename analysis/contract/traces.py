@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from analysis.contract.folder import read_json
 from analysis.contract.records import SCHEMA_VERSION, ContractError, Json, _Doc
 
 #: Cells of a figure's grid on the page (a full-width plot's pixel columns, about).
@@ -161,17 +162,7 @@ def load_traces(path: Path) -> FigureTraces:
     Raises:
         ContractError: missing, unreadable, not JSON, or not this record.
     """
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise ContractError(f"{path}: missing (a figure's data for the HTML page)") from None
-    except OSError as err:
-        raise ContractError(f"{path}: cannot read: {err.strerror or err}") from err
-    try:
-        doc = json.loads(raw)
-    except (json.JSONDecodeError, UnicodeDecodeError) as err:
-        raise ContractError(f"{path}: not valid JSON ({err})") from None
-    return FigureTraces.from_dict(doc, str(path))
+    return FigureTraces.from_dict(read_json(path, "a figure's data for the HTML page"), str(path))
 
 
 def seeds_text(seeds: Sequence[int | str | None]) -> tuple[str, ...]:

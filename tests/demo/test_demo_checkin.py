@@ -101,7 +101,7 @@ def test_the_package_list_is_what_bootstrap_installs():
     script = (REPO_ROOT / "scripts" / "bootstrap.sh").read_text()
     assert "scripts/debian-packages.txt" in script and "test:*)" in script
     assert listed_packages() == ["latexmk", "texlive-latex-base", "texlive-latex-recommended"]
-    assert listed_packages(test=True) == [*listed_packages(), "poppler-utils"]
+    assert listed_packages(test=True) == [*listed_packages(), "poppler-utils", "chromium", "chromium-driver"]
 
 
 @pytest.mark.tex

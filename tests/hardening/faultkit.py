@@ -181,8 +181,13 @@ def _tex_ok(data: bytes) -> bool:
     return data.rstrip().endswith(b"\\end{document}")
 
 
+def _html_ok(data: bytes) -> bool:
+    """A page the publish stage wrote whole (it ends its document)."""
+    return data.rstrip().endswith(b"</html>")
+
+
 COMPLETE = {".png": png_complete, ".pdf": pdf_complete, ".json": _json_ok, ".jsonl": _jsonl_ok,
-            ".parquet": _parquet_ok, ".tex": _tex_ok}
+            ".parquet": _parquet_ok, ".tex": _tex_ok, ".html": _html_ok}
 
 
 def incomplete_files(files: Mapping[str, bytes]) -> list[str]:

@@ -37,8 +37,9 @@ from hardening_world import DAY, World, restore
 from analysis import cli
 from analysis.contract.folder import load_checkin
 
-#: file names that carry a timestamp, so a re-run legitimately changes their bytes
-STAMPED = ("manifest.json", "report.tex", "report.pdf", "verdicts.json", "CLAIMS.md", "claims.jsonl")
+#: file names that carry a timestamp, so a re-run legitimately changes their bytes (the page:
+#: the time it was written, in its provenance)
+STAMPED = ("manifest.json", "report.tex", "report.pdf", "verdicts.json", "CLAIMS.md", "claims.jsonl", "index.html")
 LEDGERS = ("CLAIMS.md", "claims.jsonl")
 #: hidden names a killed stage may leave behind (never read as outputs)
 LEFTOVER_PATTERNS = (".tmp", ".compile-", ".checkin_AM", ".old-", ".lock")

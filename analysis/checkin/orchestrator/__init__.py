@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import os
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -142,6 +142,7 @@ def run_checkin(
     decoder: str = "native",
     allow_partial: bool = False,
     project: Project | None = None,
+    finish: Callable[[Path], object] | None = None,
 ) -> CheckinResult:
     """Run a check-in template over a mission's logs; see the module docstring.
 
@@ -159,6 +160,9 @@ def run_checkin(
         allow_partial: record that a check-in with problems (a failed run, an empty window) was
             let through; it is written either way, with its problems in the manifest.
         project: where the template's relative paths point (default: :func:`find_project`).
+        finish: called with the staging folder once every file of the check-in is in it, before
+            it is swapped in: what it writes there (the command line's page) is part of the
+            check-in, swapped in with it or not at all.
 
     Raises:
         CheckinError: the template is invalid, no logs, the output cannot be written.
@@ -188,6 +192,8 @@ def run_checkin(
             staged(dest.folder) as paths:
         manifest = _write(paths, dest.checkin_id, template, work, started=started, when=when, cache=cache,
                           allow_partial=allow_partial)
+        if finish is not None:
+            finish(paths.folder)
     return CheckinResult(dest.folder, manifest, work.runs, work.records, work.hits, notes)
 
 
