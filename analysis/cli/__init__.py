@@ -58,6 +58,8 @@ def _simulate(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, metavar="S", help="mission length in seconds (default: the campaign's)")
     p.add_argument("--rate", type=float, metavar="HZ", help="control and log rate (default: the campaign's)")
     p.add_argument("--seeds", type=int, metavar="N", help="seeds per variant (default: the campaign's)")
+    p.add_argument("--first-seed", type=int, default=0, metavar="S",
+                   help="the first seed value: seeds S..S+N-1 (default 0); another S flies the campaign under other noise")
     p.add_argument("--variants", nargs="+", metavar="NAME", help="only these variants")
     p.add_argument("--jobs", type=int, metavar="N", help="parallel processes (default: cores)")
 

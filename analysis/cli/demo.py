@@ -46,16 +46,16 @@ SIMULATORS = ("inspection", "pickplace")
 
 def simulate(campaign: Path, out: Path, *, progress: bool = False, duration: float | None = None,
              rate: float | None = None, seeds: int | None = None, variants: list[str] | None = None,
-             jobs: int | None = None) -> list[Path]:
+             jobs: int | None = None, first_seed: int = 0) -> list[Path]:
     """Simulate ``campaign`` into ``out`` with the simulator it names (``duration`` and ``rate``
     override the inspection pass's; the pick-and-place task sets its own)."""
     if simulator(campaign) == "pickplace":
         if duration is not None or rate is not None:
             raise DemoError(f"{campaign}: the pick-and-place simulator takes no --duration or --rate "
                             "(its task sets its own times)")
-        return pickplace.simulate_campaign(campaign, out, seeds=seeds, variants=variants, jobs=jobs)
+        return pickplace.simulate_campaign(campaign, out, seeds=seeds, variants=variants, jobs=jobs, first_seed=first_seed)
     return inspection.simulate_campaign(campaign, out, duration=duration, rate=rate, seeds=seeds, variants=variants,
-                                        jobs=jobs, progress=progress)
+                                        jobs=jobs, progress=progress, first_seed=first_seed)
 
 
 def needs_logs(template: Template, logs: str | None, project: Project) -> bool:

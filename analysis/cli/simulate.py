@@ -12,7 +12,7 @@ from analysis.cli.demo import simulate
 def main(args: argparse.Namespace) -> int:
     out = Path(args.out)
     paths = simulate(Path(args.campaign), out, progress=sys.stderr.isatty(), duration=args.duration, rate=args.rate,
-                     seeds=args.seeds, variants=args.variants, jobs=args.jobs)
+                     seeds=args.seeds, variants=args.variants, jobs=args.jobs, first_seed=args.first_seed)
     for p in paths:
         print(p)
     others = sorted(set(out.glob("*.mcap")) - {Path(p) for p in paths})

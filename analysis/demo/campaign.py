@@ -87,17 +87,17 @@ def check_run(path: Path, spec: RunSpec) -> None:
 
 
 def plan(campaign: str | Path, out_dir: str | Path, *, duration: float | None = None, rate: float | None = None,
-         seeds: int | None = None, variants: list[str] | None = None) -> list[tuple[RunSpec, Path]]:
+         seeds: int | None = None, variants: list[str] | None = None, first_seed: int = 0) -> list[tuple[RunSpec, Path]]:
     """The runs of a campaign and the file each one goes to (nothing is simulated).
 
     Raises:
         CampaignError: see :func:`analysis.demo.config.load_campaign` and ``Campaign.runs``.
     """
     camp = load_campaign(campaign)
-    specs = camp.runs(seeds=seeds, variants=variants, duration=duration, rate=rate)
+    specs = camp.runs(seeds=seeds, variants=variants, duration=duration, rate=rate, first_seed=first_seed)
     for spec in specs:
         check_run(camp.path, spec)
-    several = (seeds if seeds is not None else camp.seeds) > 1
+    several = (seeds if seeds is not None else camp.seeds) > 1 or first_seed != 0
     out = Path(out_dir)
     return [(spec, out / f"{spec.stem(several)}.mcap") for spec in specs]
 
@@ -113,7 +113,7 @@ def tasks(runs: list[tuple[RunSpec, Path]], jobs: int) -> list[list[tuple[RunSpe
 
 def simulate_campaign(campaign: str | Path, out_dir: str | Path, *, duration: float | None = None,
                       rate: float | None = None, seeds: int | None = None, variants: list[str] | None = None,
-                      jobs: int | None = None, progress: bool = True) -> list[Path]:
+                      jobs: int | None = None, progress: bool = True, first_seed: int = 0) -> list[Path]:
     """Simulate every run of ``campaign`` into ``out_dir``, which appears whole or not at all.
 
     The logs are written into a hidden staging folder beside ``out_dir``
@@ -133,6 +133,7 @@ def simulate_campaign(campaign: str | Path, out_dir: str | Path, *, duration: fl
         variants: only these variants; default all, in campaign order.
         jobs: worker processes; default the machine's cores; 1 runs in this process.
         progress: show a tqdm bar on stderr.
+        first_seed: the first seed value (seeds first_seed..first_seed+N-1).
 
     Returns:
         The written MCAP paths (under ``out_dir``), in campaign order.
@@ -142,7 +143,7 @@ def simulate_campaign(campaign: str | Path, out_dir: str | Path, *, duration: fl
         CheckinError: a run's parameters are out of range, or ``out_dir`` is not writable or
             not a folder (``OutputError``); ``out_dir`` is then left as it was.
     """
-    runs = plan(campaign, out_dir, duration=duration, rate=rate, seeds=seeds, variants=variants)
+    runs = plan(campaign, out_dir, duration=duration, rate=rate, seeds=seeds, variants=variants, first_seed=first_seed)
     n_jobs = jobs if jobs is not None else (os.cpu_count() or 1)
     if n_jobs < 1:
         raise CampaignError(f"{campaign}: --jobs must be at least 1, got {n_jobs}")

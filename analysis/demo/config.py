@@ -85,8 +85,9 @@ class Campaign:
         return {**self.base, **self.variants[variant]}
 
     def runs(self, *, seeds: int | None = None, variants: list[str] | None = None,
-             duration: float | None = None, rate: float | None = None) -> list[RunSpec]:
-        """The campaign's runs, variant by variant, seed by seed.
+             duration: float | None = None, rate: float | None = None, first_seed: int = 0) -> list[RunSpec]:
+        """The campaign's runs, variant by variant, seed by seed (seed values ``first_seed`` ..
+        ``first_seed + n - 1``: another set of seeds flies the same campaign under other noise).
 
         Raises:
             CampaignError: an unknown variant name (nearest suggested) or a bad count.
@@ -94,6 +95,8 @@ class Campaign:
         n = self.seeds if seeds is None else seeds
         if n < 1:
             raise CampaignError(f"{self.path}: --seeds must be at least 1, got {n}")
+        if first_seed < 0:
+            raise CampaignError(f"{self.path}: --first-seed must be at least 0, got {first_seed}")
         chosen = list(self.variants) if not variants else list(variants)
         for v in chosen:
             if v not in self.variants:
@@ -109,7 +112,7 @@ class Campaign:
                 raise CampaignError(f"{self.path}: --rate must be positive, got {rate}")
             cli["mission.rate"] = float(rate)
         return [RunSpec(self.name, self.mission_id, v, s, {**self.params(v), **cli}, dict(self.variants[v]))
-                for v in chosen for s in range(n)]
+                for v in chosen for s in range(first_seed, first_seed + n)]
 
 
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:

@@ -41,6 +41,22 @@ def test_parallel_seeded_runs_are_named_and_reproducible(tmp_path):
     np.testing.assert_array_equal(states(again[1]), states(paths[1]))
 
 
+def test_first_seed_flies_another_seed_set(tmp_path, capsys):
+    """``--first-seed S``: seeds S..S+N-1, named by their values; seed 1 of either set is one run."""
+    out = tmp_path / "set"
+    assert cli_main(["simulate", str(DEFAULT_CAMPAIGN), "--out", str(out), "--duration", "1", "--rate", "10",
+                     "--variants", "incumbent", "--seeds", "2", "--first-seed", "1", "--jobs", "1"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["incumbent_s1.mcap", "incumbent_s2.mcap"]
+    with open(out / "incumbent_s2.mcap", "rb") as fh:
+        assert {m.name: m.metadata for m in make_reader(fh).iter_metadata()}["breve_run"]["seed"] == "2"
+    first = simulate_campaign(DEFAULT_CAMPAIGN, tmp_path / "first", duration=1.0, rate=10.0, seeds=2,
+                              variants=["incumbent"], jobs=1, progress=False)
+    np.testing.assert_array_equal(states(first[1]), states(out / "incumbent_s1.mcap"))
+    capsys.readouterr()
+    assert cli_main(["simulate", str(DEFAULT_CAMPAIGN), "--out", str(out), "--first-seed", "-1"]) == 2
+    assert "--first-seed must be at least 0, got -1" in capsys.readouterr().err
+
+
 def test_single_seed_names_and_cli(tmp_path, capsys):
     out = tmp_path / "cli"
     code = cli_main(["simulate", str(DEFAULT_CAMPAIGN), "--out", str(out), "--duration", "1", "--rate", "10",

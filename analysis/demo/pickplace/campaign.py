@@ -32,14 +32,15 @@ def run_one(config: RobotConfig, gripper: tuple[str, ...], spec: RunSpec, path: 
     return write_run(result, spec, path, urdf=config.urdf.name)
 
 
-def plan(campaign: Campaign, *, seeds: int | None = None, variants: list[str] | None = None) -> list[tuple[RunSpec, str]]:
+def plan(campaign: Campaign, *, seeds: int | None = None, variants: list[str] | None = None,
+         first_seed: int = 0) -> list[tuple[RunSpec, str]]:
     """The runs and the file name each one gets (nothing is simulated).
 
     Raises:
         CampaignError: an unknown variant or a bad seed count.
     """
-    specs = campaign.runs(seeds=seeds, variants=variants)
-    several = (seeds if seeds is not None else campaign.seeds) > 1
+    specs = campaign.runs(seeds=seeds, variants=variants, first_seed=first_seed)
+    several = (seeds if seeds is not None else campaign.seeds) > 1 or first_seed != 0
     return [(spec, f"{spec.stem(several)}.mcap") for spec in specs]
 
 
@@ -55,7 +56,7 @@ def _check_out_dir(out: Path) -> None:
 
 
 def simulate_campaign(campaign: str | Path, out_dir: str | Path, *, seeds: int | None = None,
-                      variants: list[str] | None = None, jobs: int | None = None) -> list[Path]:
+                      variants: list[str] | None = None, jobs: int | None = None, first_seed: int = 0) -> list[Path]:
     """Simulate every run of ``campaign`` into ``out_dir``, which is replaced whole.
 
     Args:
@@ -64,6 +65,7 @@ def simulate_campaign(campaign: str | Path, out_dir: str | Path, *, seeds: int |
         seeds: seeds per variant (seed values 0..N-1); default the campaign's.
         variants: only these variants; default all, in campaign order.
         jobs: worker processes; default the machine's cores; 1 runs in this process.
+        first_seed: the first seed value (seeds first_seed..first_seed+N-1).
 
     Returns:
         The written MCAP paths (in ``out_dir``), in campaign order.
@@ -74,7 +76,7 @@ def simulate_campaign(campaign: str | Path, out_dir: str | Path, *, seeds: int |
             folder is then kept as it was).
     """
     camp = load_campaign(campaign)
-    runs = plan(camp, seeds=seeds, variants=variants)
+    runs = plan(camp, seeds=seeds, variants=variants, first_seed=first_seed)
     n_jobs = jobs if jobs is not None else (os.cpu_count() or 1)
     if n_jobs < 1:
         raise CampaignError(f"{campaign}: jobs must be at least 1, got {n_jobs}")

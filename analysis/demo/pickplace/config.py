@@ -151,8 +151,9 @@ class Campaign:
     base: dict[str, Any]  # flat
     variants: dict[str, dict[str, Any]]  # name -> flat overrides
 
-    def runs(self, *, seeds: int | None = None, variants: list[str] | None = None) -> list[RunSpec]:
-        """The campaign's runs, variant by variant, seed by seed.
+    def runs(self, *, seeds: int | None = None, variants: list[str] | None = None, first_seed: int = 0) -> list[RunSpec]:
+        """The campaign's runs, variant by variant, seed by seed (seed values ``first_seed`` ..
+        ``first_seed + n - 1``).
 
         Raises:
             CampaignError: an unknown variant name (nearest suggested) or a bad seed count.
@@ -160,13 +161,15 @@ class Campaign:
         n = self.seeds if seeds is None else seeds
         if n < 1:
             raise CampaignError(f"{self.path}: seeds must be at least 1, got {n}")
+        if first_seed < 0:
+            raise CampaignError(f"{self.path}: --first-seed must be at least 0, got {first_seed}")
         chosen = list(self.variants) if not variants else list(variants)
         for v in chosen:
             if v not in self.variants:
                 raise CampaignError(f"{self.path}: no variant '{v}'{suggest(v, self.variants)}; "
                                     f"variants: {', '.join(self.variants)}")
         return [RunSpec(self.name, self.mission_id, v, s, {**self.base, **self.variants[v]}, dict(self.variants[v]),
-                        self.regime_keys) for v in chosen for s in range(n)]
+                        self.regime_keys) for v in chosen for s in range(first_seed, first_seed + n)]
 
 
 _TOP: dict[str, Field] = {
