@@ -19,12 +19,15 @@ ALLOWED: dict[str, set[str]] = {
     "robot": {"base"},
     "plots": {"base"},
     "schema": {"base"},
-    "contract": {"base"},
-    "checkin": {"base", "ingest", "robot", "plots", "schema", "contract"},
-    "report": {"base", "plots", "schema", "contract"},
-    "history": {"base", "plots", "schema", "contract"},
+    "inference": {"base"},
+    "contract": {"base", "inference"},
+    "adjudication": {"base", "schema", "contract", "inference"},
+    "checkin": {"base", "ingest", "robot", "plots", "schema", "contract", "inference"},
+    "report": {"base", "plots", "schema", "contract", "inference", "adjudication"},
+    "history": {"base", "plots", "schema", "contract", "inference"},
     "demo": {"base", "robot"},
-    "cli": {"base", "ingest", "robot", "plots", "schema", "contract", "checkin", "report", "history", "demo"},
+    "cli": {"base", "ingest", "robot", "plots", "schema", "contract", "inference", "adjudication", "checkin", "report",
+            "history", "demo"},
     "facade": {"base", "ingest"},  # analysis/__init__.py: open_log for users, nothing inside uses it
 }
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from analysis.adjudication import verdict_text
 from analysis.report.claims import REJECT, adjudicate
 
 
@@ -12,7 +13,7 @@ def main(args: argparse.Namespace) -> int:
     if not verdicts:
         print(f"{args.checkin_dir}: no claims declared")
     for v in verdicts:
-        print(f"{v.claim_id}: {v.verdict}: {'; '.join(v.reasons)}")
+        print(f"{v.claim_id}: {v.verdict}: {verdict_text(v)}")
     if args.fail_on_reject and any(v.verdict == REJECT for v in verdicts):
         return 1
     return 0

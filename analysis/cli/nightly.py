@@ -24,6 +24,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from analysis.adjudication import verdict_text
 from analysis.checkin.orchestrator import CheckinResult, night, run_checkin
 from analysis.checkin.orchestrator.logs import find_logs
 from analysis.checkin.orchestrator.summary import summary_table
@@ -139,7 +140,7 @@ def main(args: argparse.Namespace) -> int:
     rejected = False
     for v in nightly.verdicts:
         rejected |= v.verdict == REJECT
-        print(f"  {v.verdict:<12} {v.claim_id} ({v.candidate} vs {v.incumbent}): {'; '.join(v.reasons)}")
+        print(f"  {v.verdict:<12} {v.claim_id} ({v.candidate} vs {v.incumbent}): {verdict_text(v)}")
     print()
     print(f"check-in:  {checkin.checkin_dir}")
     rep = nightly.report

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from analysis.contract.layout import CheckinPaths
-from analysis.contract.records import SCHEMA_VERSION, ContractError, FileRef, Json, _Doc
+from analysis.contract.records import READ_VERSIONS, SCHEMA_VERSION, ContractError, FileRef, Json, _Doc
 
 #: What a step means for the metric: worse or better in the direction the claims give the
 #: metric (lower or higher is better), or a change of a metric whose better direction no claim says.
@@ -205,8 +205,8 @@ class HistoryNote:
     def from_dict(cls, data: Any, where: str = "history") -> HistoryNote:
         d = _Doc(data, where)
         version = d.integer("schema_version")
-        if version != SCHEMA_VERSION:
-            raise ContractError(f"{where}: history schema version {version}; this tool reads version {SCHEMA_VERSION}: "
+        if version < 3 or version not in READ_VERSIONS:  # history.json came with version 3
+            raise ContractError(f"{where}: history schema version {version}; this tool reads versions 3 to {SCHEMA_VERSION}: "
                                 "run `checkin nightly` again (or delete the file)")
         vc = d.mapping("variant_changes")
         variant_changes = {}

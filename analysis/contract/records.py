@@ -11,7 +11,8 @@ Every file carries ``schema_version`` (:data:`SCHEMA_VERSION`). Version 1 is the
 before this contract existed (metrics.json and runs.json as bare JSON lists, one hard-wired
 regime column in every record); such a folder is refused with one line naming its version.
 Version 2 had no ``distributions.json`` and no figure captions, headline or zooms: it is read
-(:data:`READ_VERSIONS`) with none of them.
+(:data:`READ_VERSIONS`) with none of them. Version 3's verdicts had no interval method,
+pairing, runs per side, minimum effect, runs needed or proxy view: they are read with none.
 """
 from __future__ import annotations
 
@@ -24,9 +25,10 @@ from typing import Any, Literal, TypeVar, cast
 from analysis.errors import CheckinError
 
 #: The check-in folder format written by this code.
-SCHEMA_VERSION = 3
-#: The formats this code reads (2: before distributions.json, read as having none).
-READ_VERSIONS = (2, 3)
+SCHEMA_VERSION = 4
+#: The formats this code reads (2: before distributions.json, read as having none; 3: verdicts
+#: without their inference details, read as having none).
+READ_VERSIONS = (2, 3, 4)
 #: The probability levels at which the per-run work sketches each metric's signal in its
 #: window (:class:`DistributionRecord`): every percent, and finer in both tails, so an ECDF
 #: drawn from them is within 1 % in probability and a p99 or p1 gate sits on a level.
@@ -560,8 +562,11 @@ Decision = Literal["ACCEPT", "REJECT", "INCONCLUSIVE"]
 DECISIONS: tuple[Decision, ...] = ("ACCEPT", "REJECT", "INCONCLUSIVE")
 LensStatus = Literal["pass", "fail", "inconclusive"]
 LENS_STATUSES: tuple[LensStatus, ...] = ("pass", "fail", "inconclusive")
-ImprovementStatus = Literal["improved", "absent", "uncertain", "missing"]
-IMPROVEMENT_STATUSES: tuple[ImprovementStatus, ...] = ("improved", "absent", "uncertain", "missing")
+#: improved: the interval lies beyond the minimum effect; absent: wholly below it; uncertain:
+#: it contains it; too_few_runs: fewer runs than a decision needs (one each: no interval);
+#: missing: a side has no usable value.
+ImprovementStatus = Literal["improved", "absent", "uncertain", "too_few_runs", "missing"]
+IMPROVEMENT_STATUSES: tuple[ImprovementStatus, ...] = ("improved", "absent", "uncertain", "too_few_runs", "missing")
 
 
 @dataclass(frozen=True)
@@ -592,7 +597,11 @@ class GateResult:
 
 @dataclass(frozen=True)
 class ImprovementResult:
-    """One claimed improvement: the candidate's mean against the incumbent's (> 0 is better)."""
+    """One claimed improvement: the candidate's mean against the incumbent's (> 0 is better),
+    the interval of that improvement and how it was made (``method``: ``paired t`` or
+    ``Welch t``; ``pairing`` says why), the runs per side, the minimum effect it is held to
+    (in the metric's unit, and as written) and, undecided, the runs per side that would likely
+    decide it. A version-3 record has none of the fields after ``reason``."""
 
     metric: str
     direction: str
@@ -603,12 +612,24 @@ class ImprovementResult:
     ci: tuple[float, float] | None
     status: ImprovementStatus
     reason: str
+    method: str | None = None            # None: no interval (fewer than two runs a side)
+    paired: bool | None = None
+    pairing: str = ""
+    n_candidate: int | None = None       # the runs each side's values rest on
+    n_incumbent: int | None = None
+    min_effect: float | None = None      # in the metric's unit
+    min_effect_text: str = ""            # as the template wrote it: "5%", "0.002"
+    confidence: float | None = None
+    runs_needed: int | None = None       # per side, when undecided and the spread is known
 
     def to_dict(self) -> dict[str, Json]:
         return {"metric": self.metric, "direction": self.direction, "candidate": _finite_or_none(self.candidate),
                 "incumbent": _finite_or_none(self.incumbent), "improvement": _finite_or_none(self.improvement),
                 "relative": _finite_or_none(self.relative), "ci": None if self.ci is None else list(self.ci),
-                "status": self.status, "reason": self.reason}
+                "status": self.status, "reason": self.reason, "method": self.method, "paired": self.paired,
+                "pairing": self.pairing, "n_candidate": self.n_candidate, "n_incumbent": self.n_incumbent,
+                "min_effect": _finite_or_none(self.min_effect), "min_effect_text": self.min_effect_text,
+                "confidence": self.confidence, "runs_needed": self.runs_needed}
 
     @classmethod
     def from_dict(cls, data: Any, where: str) -> ImprovementResult:
@@ -619,7 +640,11 @@ class ImprovementResult:
         return cls(metric=d.text("metric"), direction=d.text("direction"), candidate=d.opt_number("candidate"),
                    incumbent=d.opt_number("incumbent"), improvement=d.opt_number("improvement"),
                    relative=d.opt_number("relative"), ci=None if ci is None else (float(ci[0]), float(ci[1])),
-                   status=d.choice("status", IMPROVEMENT_STATUSES), reason=d.text("reason"))
+                   status=d.choice("status", IMPROVEMENT_STATUSES), reason=d.text("reason"),
+                   method=d.opt_text("method"), paired=d.opt_flag("paired"), pairing=d.opt_text("pairing") or "",
+                   n_candidate=d.opt_integer("n_candidate"), n_incumbent=d.opt_integer("n_incumbent"),
+                   min_effect=d.opt_number("min_effect"), min_effect_text=d.opt_text("min_effect_text") or "",
+                   confidence=d.opt_number("confidence"), runs_needed=d.opt_integer("runs_needed"))
 
 
 @dataclass(frozen=True)
@@ -640,8 +665,44 @@ class Lens:
 
 
 @dataclass(frozen=True)
+class ProxyView:
+    """What the performance and safety lenses would say on a claim's variants flown in another
+    regime than the claim's: shown beside the reason, never used to decide (a claim is judged
+    in the regime it will fly in). Computed by the same rule functions as the verdict's own."""
+
+    regime: Mapping[str, str]
+    candidate_runs: tuple[str, ...]
+    incumbent_runs: tuple[str, ...]
+    lenses: tuple[Lens, ...]
+    improvements: tuple[ImprovementResult, ...]
+    gates: tuple[GateResult, ...]
+    not_used: str                 # why it does not decide (the regimes)
+
+    def lens(self, name: str) -> Lens:
+        return next(lens for lens in self.lenses if lens.name == name)
+
+    def to_dict(self) -> dict[str, Json]:
+        return {"regime": dict(self.regime), "candidate_runs": list(self.candidate_runs),
+                "incumbent_runs": list(self.incumbent_runs), "lenses": [x.to_dict() for x in self.lenses],
+                "improvements": [i.to_dict() for i in self.improvements], "gates": [g.to_dict() for g in self.gates],
+                "not_used": self.not_used}
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str) -> ProxyView:
+        d = _Doc(data, where)
+        return cls(regime=d.text_map("regime"), candidate_runs=d.texts("candidate_runs"),
+                   incumbent_runs=d.texts("incumbent_runs"),
+                   lenses=tuple(Lens.from_dict(x.data, x.where) for x in d.each("lenses")),
+                   improvements=tuple(ImprovementResult.from_dict(x.data, x.where) for x in d.each("improvements")),
+                   gates=tuple(GateResult.from_dict(x.data, x.where) for x in d.each("gates")), not_used=d.text("not_used"))
+
+
+@dataclass(frozen=True)
 class Verdict:
-    """One claim's decision with everything that led to it."""
+    """One claim's decision with everything that led to it: ``min_runs`` the runs per side it
+    asked for, ``runs_needed`` the runs per side that would likely decide an undecided claim,
+    ``proxy`` what its variants' runs in another regime show (not used to decide). A version-3
+    verdict has none of the three."""
 
     claim_id: str
     verdict: Decision
@@ -655,6 +716,9 @@ class Verdict:
     candidate_runs: tuple[str, ...]
     incumbent_runs: tuple[str, ...]
     description: str = ""
+    min_runs: int | None = None
+    runs_needed: int | None = None
+    proxy: ProxyView | None = None
 
     def lens(self, name: str) -> Lens:
         return next(lens for lens in self.lenses if lens.name == name)
@@ -664,7 +728,9 @@ class Verdict:
                 "incumbent": self.incumbent, "regime": dict(self.regime), "reasons": list(self.reasons),
                 "lenses": [x.to_dict() for x in self.lenses], "gates": [g.to_dict() for g in self.gates],
                 "improvements": [i.to_dict() for i in self.improvements], "candidate_runs": list(self.candidate_runs),
-                "incumbent_runs": list(self.incumbent_runs), "description": self.description}
+                "incumbent_runs": list(self.incumbent_runs), "description": self.description,
+                "min_runs": self.min_runs, "runs_needed": self.runs_needed,
+                "proxy": None if self.proxy is None else self.proxy.to_dict()}
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "verdict") -> Verdict:
@@ -675,7 +741,9 @@ class Verdict:
                    gates=tuple(GateResult.from_dict(x.data, x.where) for x in d.each("gates")),
                    improvements=tuple(ImprovementResult.from_dict(x.data, x.where) for x in d.each("improvements")),
                    candidate_runs=d.texts("candidate_runs"), incumbent_runs=d.texts("incumbent_runs"),
-                   description=d.opt_text("description") or "")
+                   description=d.opt_text("description") or "", min_runs=d.opt_integer("min_runs"),
+                   runs_needed=d.opt_integer("runs_needed"),
+                   proxy=None if d.data.get("proxy") is None else ProxyView.from_dict(d.data["proxy"], f"{where}.proxy"))
 
 
 @dataclass(frozen=True)

@@ -176,7 +176,7 @@ claims:
       - {metric: coverage, op: ">=", value: 0.99}
       - {metric: reach_p99, op: "<=", value: 0.45}              # 90 % of the arm's 0.5 m reach
       - {metric: z_b_p99, op: "<=", relative: 1.5}              # base attitude error at most 1.5x the incumbent's
-    evidence: {min_samples: 500, confidence: 0.95, bootstrap: 2000}
+    evidence: {min_samples: 500}
   # The same change argued for targeting ON from targeting-OFF runs: never judged on a proxy.
   - id: low_onset_on_off_proxy
     description: "The low onset is safe for targeting ON because it is safe with targeting OFF"

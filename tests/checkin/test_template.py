@@ -132,7 +132,7 @@ def test_valid_template_round_trip(tmp_path: Path) -> None:
         id="low_onset_beats_incumbent", candidate="low_onset", incumbent="incumbent", regime={"targeting": "on"},
         improves=(Improve("pe_p99", "lower"),),
         gates=(Gate("s_min_J_frac_below", "<=", 0.05, None), Gate("z_b_p99", "<=", None, 1.5)),
-        evidence=Evidence(min_samples=500, confidence=0.95, bootstrap=2000), description="",
+        evidence=Evidence(min_samples=500, confidence=0.95, min_runs=3), description="",
         line=_line(BASE, "- id: low_onset"),
     ),)
     assert t.claims_file is None

@@ -256,8 +256,8 @@ def test_mutated_templates_sweep_heavy(tmp_path: Path, demo_logs: Path) -> None:
     ("window equals 1e400 written as digits", ("operational: {signal: phase, equals: 1}", "operational: {signal: phase, equals: 1" + "0" * 400 + "}"),
      "windows.operational.equals:"),
     ("floor .nan", ("floor: 0.025, description: \"fraction", "floor: .nan, description: \"fraction"), "must be a number, got nan"),
-    ("bootstrap 10^9", ("evidence: {min_samples: 500, confidence: 0.95, bootstrap: 2000}",
-                        "evidence: {min_samples: 500, confidence: 0.95, bootstrap: 1000000000}"), "must be between 1 and 100000"),
+    ("min_effect as a 400-digit integer", ("evidence: {min_samples: 500}", "evidence: {min_samples: 500, min_effect: " + "9" * 400 + "}"),
+     "claims[0].evidence.min_effect: expected a number >= 0"),
 ])
 def test_numbers_that_used_to_crash_the_check_in(tmp_path: Path, label: str, edit: tuple[str, str], message: str) -> None:
     """Regressions found by the sweep: each validated, then raised OverflowError (a

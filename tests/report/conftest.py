@@ -76,7 +76,7 @@ claims:
       - {metric: coverage, op: ">=", value: 0.99}
       - {metric: reach_p99, op: "<=", value: 0.40}
       - {metric: z_b_p99, op: "<=", relative: 1.5}
-    evidence: {min_samples: 1000, confidence: 0.95, bootstrap: 2000}
+    evidence: {min_samples: 1000, confidence: 0.95}
   - id: gentle_gain
     candidate: gentle
     incumbent: incumbent
@@ -87,7 +87,7 @@ claims:
       - {metric: s_min_J_frac_below, op: "<=", value: 0.05}
       - {metric: coverage, op: ">=", value: 0.99}
       - {metric: z_b_p99, op: "<=", relative: 1.5}
-    evidence: {min_samples: 1000, confidence: 0.95, bootstrap: 2000}
+    evidence: {min_samples: 1000, confidence: 0.95}
   - id: damping_helps
     candidate: damping_seeds
     regime: {targeting: on}
@@ -95,7 +95,7 @@ claims:
       - {metric: pe_p99, direction: lower}
     gates:
       - {metric: s_min_J_frac_below, op: "<=", value: 0.05}
-    evidence: {min_samples: 1000, confidence: 0.95, bootstrap: 2000}
+    evidence: {min_samples: 1000, confidence: 0.95}
   - id: low_onset_off_proxy
     candidate: low_onset_off
     regime: {targeting: on}
@@ -103,7 +103,7 @@ claims:
       - {metric: s_min_J_frac_below, direction: lower}
     gates:
       - {metric: coverage, op: ">=", value: 0.99}
-    evidence: {min_samples: 1000, confidence: 0.95, bootstrap: 2000}
+    evidence: {min_samples: 1000, confidence: 0.95}
 """
 
 TEMPLATE_HEAD = """\
@@ -171,6 +171,23 @@ def figure_files(tmp_path_factory: pytest.TempPathFactory) -> list[tuple[str, Pa
     return _figures(tmp_path_factory.mktemp("figs"))
 
 
+#: per-seed relative offsets shared by every seeded variant (common random numbers: the same
+#: seed moves every variant the same way), small against the improvements the claims name
+SEED_OFFSETS = (-0.010, 0.005, 0.0, 0.010, -0.005)
+
+
+def seeded(variant: str, jitter: tuple[str, ...] = ("pe_p99", "pe_median"), offsets: tuple[float, ...] = SEED_OFFSETS,
+           scale: float = 1.0, seed_values: list[int] | None = None) -> dict[str, Any]:
+    """``variant`` of :data:`BASE_VARIANTS` flown on ``len(offsets)`` seeds: each metric of
+    ``jitter`` times ``1 + scale * offset`` (the others as they are)."""
+    spec = copy.deepcopy(BASE_VARIANTS[variant])
+    (values,) = spec["seeds"]
+    spec["seeds"] = [{k: v * (1 + scale * o) if k in jitter else v for k, v in values.items()} for o in offsets]
+    if seed_values is not None:
+        spec["seed_values"] = seed_values
+    return spec
+
+
 MakeCheckin = Callable[..., Path]
 
 
@@ -203,7 +220,8 @@ def make_checkin(tmp_path: Path, figure_files: list[tuple[str, Path, Path]]) -> 
         metrics: list[dict[str, Any]] = []
         distributions: list[dict[str, Any]] = []
         for variant, spec in variants.items():
-            for seed, values in enumerate(spec["seeds"]):
+            for index, values in enumerate(spec["seeds"]):
+                seed = spec.get("seed_values", range(len(spec["seeds"])))[index]
                 run = f"{re.sub(r'[^A-Za-z0-9_]', 'x', variant)}_s{seed}"
                 log = logs_dir / f"{run}.mcap"
                 log.write_bytes(f"fake mcap {run}".encode())

@@ -1,21 +1,21 @@
-"""Adjudication: each lens and verdict, the regime rule, the bootstrap CI, the ledgers."""
+"""Adjudication through a check-in folder: each lens and verdict, the regime rule, the ledgers.
+(The rule over plain numbers: tests/adjudication; the intervals: tests/inference.)"""
 from __future__ import annotations
 
 import json
 import os
-import random
-import statistics
 from pathlib import Path
 
 import pytest
 
 from analysis import cli
+from analysis.adjudication import runs_needed_text
 from analysis.contract.folder import load_checkin
 from analysis.fsutil import OutputError
 from analysis.report import claims as claims_mod
 from analysis.report.claims import ACCEPT, INCONCLUSIVE, REJECT, adjudicate, evaluate
 
-from .conftest import BASE_VARIANTS
+from .conftest import BASE_VARIANTS, SEED_OFFSETS, seeded
 
 
 def _by_id(verdicts):
@@ -26,10 +26,13 @@ def test_low_onset_rejected_on_gates_though_tracking_improves(checkin_dir: Path)
     v = _by_id(evaluate(load_checkin(checkin_dir)))["low_onset_beats_incumbent"]
     assert v.verdict == REJECT
     perf = {i.metric: i for i in v.improvements}
-    # the tracking win is real: 0.178 -> 0.107 and 0.156 -> 0.074
-    assert perf["pe_p99"].status == "improved" and perf["pe_p99"].improvement == pytest.approx(0.178 - 0.107)
+    # the tracking win is there in the numbers (0.178 -> 0.107 and 0.156 -> 0.074), but on one
+    # run each its spread is unknown: not an improvement the rule can count
+    assert perf["pe_p99"].improvement == pytest.approx(0.178 - 0.107)
     assert perf["pe_median"].improvement == pytest.approx(0.156 - 0.074)
-    assert v.lens("performance").status == "pass"
+    assert {i.status for i in v.improvements} == {"too_few_runs"} and perf["pe_p99"].ci is None
+    assert "one run each: the run-to-run spread is unknown" in perf["pe_p99"].reason
+    assert v.lens("performance").status == "inconclusive"
     failed = {g.metric for g in v.gates if g.passed is False}
     assert failed == {"s_min_J_frac_below", "coverage", "reach_p99", "z_b_p99"}
     z = next(g for g in v.gates if g.metric == "z_b_p99")
@@ -39,39 +42,56 @@ def test_low_onset_rejected_on_gates_though_tracking_improves(checkin_dir: Path)
     assert any("collapse together" in r for r in v.reasons)
 
 
-def test_accept_when_everything_holds(checkin_dir: Path) -> None:
-    v = _by_id(evaluate(load_checkin(checkin_dir)))["gentle_gain"]
-    assert v.verdict == ACCEPT
+def _seeded(*names: str, **kw) -> dict:
+    return {n: seeded(n, **kw) for n in names}
+
+
+def test_accept_when_everything_holds(make_checkin) -> None:
+    """Five seeds each, the same seed values: a paired 15 % improvement far above min_effect."""
+    folder = make_checkin(variants=_seeded("incumbent", "gentle"), claims=claims_mod_yaml("gentle_gain"))
+    (v,) = evaluate(load_checkin(folder))
+    assert v.verdict == ACCEPT, v.reasons
     assert [lens.status for lens in v.lenses] == ["pass"] * 4
+    (imp,) = v.improvements
+    assert imp.method == "paired t" and imp.paired and (imp.n_candidate, imp.n_incumbent) == (5, 5)
+    assert imp.min_effect == pytest.approx(0.05 * 0.178) and imp.min_effect_text == "5%"
+    assert imp.ci[0] > imp.min_effect and v.runs_needed is None and v.min_runs == 3
 
 
-def test_ci_straddling_zero_is_inconclusive_and_reproducible(checkin_dir: Path) -> None:
-    checkin = load_checkin(checkin_dir)
-    v = _by_id(evaluate(checkin))["damping_helps"]
+def test_one_run_each_is_never_accepted(checkin_dir: Path) -> None:
+    """The same claim on one run each (gentle improves pe_p99 by 16 %): INCONCLUSIVE."""
+    v = _by_id(evaluate(load_checkin(checkin_dir)))["gentle_gain"]
     assert v.verdict == INCONCLUSIVE
+    assert "one run each: the run-to-run spread is unknown (min_runs 3 per side)" in v.reasons
+    assert v.improvements[0].status == "too_few_runs" and v.runs_needed is None
+    assert runs_needed_text(v) == "fly at least 3 runs per side: the run-to-run spread is unknown"
+
+
+def test_seeds_scattered_around_the_incumbent_are_inconclusive_with_runs_needed(make_checkin) -> None:
+    """damping_seeds' pe_p99 scatters around the incumbent's (0.170 ... 0.186 against 0.178):
+    the paired interval contains min_effect; it says how many seeds would likely decide."""
+    from scipy import stats
+
+    incumbent = seeded("incumbent", offsets=(0.0,) * 5)
+    folder = make_checkin(variants={"incumbent": incumbent, "damping_seeds": BASE_VARIANTS["damping_seeds"]},
+                          claims=claims_mod_yaml("damping_helps"))
+    v = evaluate(load_checkin(folder))[0]
     imp = v.improvements[0]
-    assert imp.status == "uncertain" and v.lens("evidence").status == "inconclusive"
-    lo, hi = imp.ci
-    assert lo < 0 < hi
-    # an independent percentile bootstrap (stdlib random) agrees within Monte Carlo error
+    assert v.verdict == INCONCLUSIVE and imp.status == "uncertain"
     seeds = [s["pe_p99"] for s in BASE_VARIANTS["damping_seeds"]["seeds"]]
-    rnd = random.Random(7)
-    boots = sorted(0.178 - statistics.fmean(rnd.choices(seeds, k=5)) for _ in range(20000))
-    assert lo == pytest.approx(boots[int(0.025 * 20000)], abs=1.5e-3)
-    assert hi == pytest.approx(boots[int(0.975 * 20000)], abs=1.5e-3)
-    assert imp.improvement == pytest.approx(0.178 - statistics.fmean(seeds))
-    again = _by_id(evaluate(checkin))["damping_helps"].improvements[0]
-    assert again.ci == imp.ci
+    low, high = stats.ttest_rel([0.178] * 5, seeds).confidence_interval(0.95)  # incumbent - candidate: lower is better
+    assert imp.ci == pytest.approx((low, high), rel=1e-9)
+    assert low < imp.min_effect < high and imp.method == "paired t"
+    assert imp.runs_needed is not None and imp.runs_needed > 5 and v.runs_needed == imp.runs_needed
+    assert f"about {imp.runs_needed} runs per side would likely decide it" in imp.reason
 
 
 def test_seeds_clearly_better_accept(make_checkin) -> None:
-    variants = {k: BASE_VARIANTS[k] for k in ("incumbent",)}
-    variants["damping_seeds"] = {**BASE_VARIANTS["damping_seeds"], "seeds": [
-        {**s, "pe_p99": s["pe_p99"] - 0.05} for s in BASE_VARIANTS["damping_seeds"]["seeds"]]}
-    claims = claims_mod_yaml("damping_helps")
-    v = evaluate(load_checkin(make_checkin(variants=variants, claims=claims)))[0]
+    variants = {"incumbent": seeded("incumbent"), "damping_seeds": {**BASE_VARIANTS["damping_seeds"], "seeds": [
+        {**s, "pe_p99": s["pe_p99"] - 0.05} for s in BASE_VARIANTS["damping_seeds"]["seeds"]]}}
+    v = evaluate(load_checkin(make_checkin(variants=variants, claims=claims_mod_yaml("damping_helps"))))[0]
     assert v.verdict == ACCEPT
-    assert v.improvements[0].ci[0] > 0
+    assert v.improvements[0].ci[0] > v.improvements[0].min_effect
 
 
 def claims_mod_yaml(claim_id: str) -> str:
@@ -106,22 +126,23 @@ def test_only_runs_in_the_claimed_regime_count(make_checkin) -> None:
 
 
 def test_absent_improvement_rejects(make_checkin) -> None:
-    variants = {k: BASE_VARIANTS[k] for k in ("incumbent", "gentle")}
-    variants["gentle"] = {**variants["gentle"], "seeds": [{**variants["gentle"]["seeds"][0], "pe_p99": 0.19}]}
-    v = _by_id(evaluate(load_checkin(make_checkin(variants=variants, claims=claims_mod_yaml("gentle_gain")))))["gentle_gain"]
+    """gentle is worse than the incumbent on every seed (0.19 against 0.178): REJECT."""
+    gentle = seeded("gentle")
+    gentle["seeds"] = [{**s, "pe_p99": 0.19 * (1 + o)} for s, o in zip(gentle["seeds"], SEED_OFFSETS, strict=True)]
+    folder = make_checkin(variants={"incumbent": seeded("incumbent"), "gentle": gentle}, claims=claims_mod_yaml("gentle_gain"))
+    v = _by_id(evaluate(load_checkin(folder)))["gentle_gain"]
     assert v.verdict == REJECT and v.lens("performance").status == "fail"
-    assert v.lens("safety").status == "pass"
+    assert v.lens("safety").status == "pass" and v.improvements[0].status == "absent"
+    assert "lies below min_effect 5%" in v.reasons[0]
 
 
 @pytest.mark.parametrize("damage", ["damaged", "few_samples", "witness_flagged", "null_value"])
 def test_weak_evidence_is_inconclusive(make_checkin, damage: str) -> None:
+    """A claim that five seeds each would ACCEPT, with one weakness each."""
     def edit(runs, metrics):
         gentle = next(r for r in runs if r["variant"] == "gentle")
         if damage == "damaged":
             gentle["status"], gentle["reasons"] = "damaged", ["truncated chunk at offset 4096"]
-            # the other lens inputs stay fine: a second, ok run keeps the numbers
-            runs.append({**gentle, "run": "gentle_s1", "status": "ok", "reasons": []})
-            metrics.extend({**m, "run": "gentle_s1"} for m in list(metrics) if m["run"] == "gentle_s0")
         elif damage == "few_samples":
             for m in metrics:
                 if m["run"] == "gentle_s0" and m["metric"] == "coverage":
@@ -130,11 +151,14 @@ def test_weak_evidence_is_inconclusive(make_checkin, damage: str) -> None:
             gentle["witness_check"] = {**gentle["witness_check"], "flagged": ["s_min_J (max deviation 0.01 > 1e-06)"],
                                        "max_dev": {"s_min_J": 0.01, "s_min_G": 3e-9}}
         else:
-            runs.append({**gentle, "run": "gentle_s1"})
-            metrics.extend({**m, "run": "gentle_s1", "value": None, "status": "window empty"}
+            runs.append({**gentle, "run": "gentle_s9", "seed": 9})
+            metrics.extend({**m, "run": "gentle_s9", "seed": 9, "value": None, "status": "window empty"}
                            for m in list(metrics) if m["run"] == "gentle_s0")
 
-    v = _by_id(evaluate(load_checkin(make_checkin(edit=edit))))["gentle_gain"]
+    variants = _seeded("incumbent", "gentle")
+    assert evaluate(load_checkin(make_checkin(variants=variants, claims=claims_mod_yaml("gentle_gain"),
+                                              checkin_id="checkin_PM0131")))[0].verdict == ACCEPT
+    v = evaluate(load_checkin(make_checkin(variants=variants, claims=claims_mod_yaml("gentle_gain"), edit=edit)))[0]
     assert v.verdict == INCONCLUSIVE, v.reasons
     assert v.lens("evidence").status == "inconclusive"
     assert v.lens("safety").status == "pass"
@@ -186,7 +210,7 @@ def test_claims_file_overrides_template(checkin_dir: Path, tmp_path: Path) -> No
     f = tmp_path / "claims.yaml"
     f.write_text(claims_mod_yaml("gentle_gain"))
     verdicts = adjudicate(checkin_dir, claims_file=f)
-    assert [(v.claim_id, v.verdict) for v in verdicts] == [("gentle_gain", ACCEPT)]
+    assert [(v.claim_id, v.verdict) for v in verdicts] == [("gentle_gain", INCONCLUSIVE)]  # one run each
 
 
 def test_bad_claims_file_is_one_clear_error(checkin_dir: Path, tmp_path: Path, capsys) -> None:
