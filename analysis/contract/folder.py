@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from analysis.contract.headline import Headline, headline
+from analysis.contract.headline import Headline, change, headline
 from analysis.contract.layout import CheckinPaths, ledger_dir, report_dir, slot_of
 from analysis.contract.records import (
     QUANTILE_LEVELS,
@@ -32,6 +32,7 @@ from analysis.contract.records import (
     RunRecord,
     Verdict,
 )
+from analysis.inference import Interval
 from analysis.provenance import sha256_file
 
 #: Names accepted as file-name parts (figures, experiments): no separators, no ``..``.
@@ -273,6 +274,12 @@ class Checkin:
     def mean(self, variant: str, metric: str, runs: Iterable[str] | None = None) -> float | None:
         """The headline value, None when no run has a usable one."""
         return self.headline(variant, metric, runs).value
+
+    def change(self, variant: str, metric: str, reference: str | None = None) -> Interval | None:
+        """The interval of ``variant``'s headline value minus ``reference``'s (default the
+        incumbent's): :func:`analysis.contract.headline.change`, paired by seed when it can be."""
+        ref = self.headline(reference or self.incumbent, metric)
+        return change(self.headline(variant, metric), ref, {r.run: r.seed for r in self.runs})
 
 
 

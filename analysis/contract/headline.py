@@ -8,6 +8,11 @@ value rests on), so no two outputs can disagree about a number or about how weak
 Today's rule: the mean over the variant's runs whose record has a finite value
 (:attr:`MetricRecord.usable`), in record order, with the per-run values and the run ids kept
 beside it so an output can show how many runs a number rests on.
+
+Its spread (:meth:`Headline.interval`: the t-interval of the mean over those runs) and the
+change against another variant's value (:func:`change`: paired by seed when both flew the same
+seeds, else Welch) come from :mod:`analysis.inference`, the functions a verdict's intervals
+come from, so a number and the verdict on it show the same uncertainty.
 """
 from __future__ import annotations
 
@@ -16,6 +21,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from analysis.contract.records import MetricRecord, RunRecord
+from analysis.inference import DEFAULT_CONFIDENCE, Interval, compare, mean_interval
 
 
 @dataclass(frozen=True)
@@ -33,6 +39,10 @@ class Headline:
     def n(self) -> int:
         """How many runs the value rests on."""
         return len(self.values)
+
+    def interval(self, confidence: float = DEFAULT_CONFIDENCE) -> Interval | None:
+        """The t-interval of the value (the mean of :attr:`values`); None below two runs."""
+        return mean_interval(self.values, confidence)
 
 
 def headline(records: Sequence[MetricRecord], variant: str, metric: str, *,
@@ -57,3 +67,15 @@ def headline(records: Sequence[MetricRecord], variant: str, metric: str, *,
     value = math.fsum(values) / len(values) if values else None
     return Headline(variant=variant, metric=metric, value=value, values=values,
                     runs=tuple(m.run for m in used), n_runs=len(mine))
+
+
+def change(candidate: Headline, reference: Headline, seeds: Mapping[str, object],
+           confidence: float = DEFAULT_CONFIDENCE) -> Interval | None:
+    """The interval of ``candidate.value - reference.value`` from the runs each rests on:
+    paired by seed when both were flown on the same seed values (``seeds``: run id -> seed),
+    else Welch's; None when a side rests on fewer than two runs."""
+    if candidate.n < 1 or reference.n < 1:
+        return None
+    interval, _ = compare(candidate.values, reference.values, [seeds.get(r) for r in candidate.runs],
+                          [seeds.get(r) for r in reference.runs], confidence)
+    return interval

@@ -22,7 +22,9 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from analysis.adjudication import runs_needed_text
 from analysis.contract.folder import SAFE_NAME_RE, Checkin
+from analysis.contract.headline import Headline
 from analysis.contract.records import Json, Verdict
 from analysis.errors import CheckinError
 from analysis.report.history_view import md_context
@@ -173,10 +175,22 @@ def block_variants(checkin: Checkin, block: Block) -> list[str]:
     return list(block.variants) if block.variants else checkin.variants
 
 
+def headline_cell(h: Headline) -> str:
+    """A headline value as a block shows it: ``0.0413 ± 0.001 (5 runs)`` (± the half-width of
+    its 95 % t-interval), ``0.0868 (1 run)``, ``n/a`` without a usable run."""
+    if h.value is None:
+        return fmt_number(None)
+    runs = f"{h.n} run{'s' if h.n != 1 else ''}"
+    interval = h.interval()
+    if interval is None:
+        return f"{fmt_number(h.value)} ({runs})"
+    return f"{fmt_number(h.value)} ± {fmt_number(interval.half_width, 2)} ({runs})"
+
+
 def expected_cells(checkin: Checkin, block: Block) -> list[tuple[str, list[str]]]:
-    """The table the block shows: per metric, the formatted value per variant."""
+    """The table the block shows: per metric, the formatted value per variant (:func:`headline_cell`)."""
     variants = block_variants(checkin, block)
-    return [(m, [fmt_number(checkin.headline(v, m).value) for v in variants]) for m in block.metrics]
+    return [(m, [headline_cell(checkin.headline(v, m)) for v in variants]) for m in block.metrics]
 
 
 def provenance(checkin: Checkin, checkin_ref: str) -> dict[str, Json]:
@@ -198,9 +212,10 @@ def render_body(checkin: Checkin, block: Block, *, assets_rel: str, prov: dict[s
     rows = [{"metric": m, "unit": checkin.unit(m), "cells": cells} for m, cells in expected_cells(checkin, block)]
     several = [v for v in variants if len(checkin.runs_of(v)) > 1]
     history = md_context(checkin, variants, block.metrics)  # evidence_history.md.j2 (issue 14)
+    claims = [verdicts[c] for c in block.claims]
     return render(md_environment(), "evidence_block.md.j2", block=block, figures=figures, rows=rows,
-                  variants=variants, several=several, claims=[verdicts[c] for c in block.claims], prov=prov,
-                  history=history)
+                  variants=variants, several=several, claims=claims, prov=prov, history=history,
+                  needed={v.claim_id: runs_needed_text(v) for v in claims})
 
 
 TABLE_ROW_RE = re.compile(r"^\|(.*)\|\s*$")

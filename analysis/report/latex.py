@@ -28,11 +28,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from analysis.adjudication import runs_needed_text
 from analysis.contract.folder import Checkin, better_directions, load_checkin
 from analysis.contract.layout import REPORT_LOCK
-from analysis.contract.records import GateResult, Verdict, WitnessSummary
+from analysis.contract.records import GateResult, ImprovementResult, Verdict, WitnessSummary
 from analysis.errors import CheckinError
 from analysis.fsutil import atomic_write_bytes, atomic_write_text, confined, file_lock, try_lock
+from analysis.inference import Interval
 from analysis.plots.distribution import draw as draw_distribution
 from analysis.plots.overlay import save
 from analysis.plots.text import short_name
@@ -45,6 +47,7 @@ from analysis.report.render import (
     number_form,
     render,
     tex_change,
+    tex_change_interval,
     tex_column,
     tex_environment,
     tex_num,
@@ -56,7 +59,7 @@ COMPILE_TIMEOUT_S = 180.0
 #: Metrics per block of the appendix table (a landscape page's width of columns).
 APPENDIX_COLUMNS = 12
 #: The deciding reason on page 1 is cut to this many characters (the claim's section has all).
-REASON_CHARS = 150
+REASON_CHARS = 120
 #: -norc: no latexmkrc (perl) from the user's home or the folder is run
 LATEXMK = ("latexmk", "-norc", "-pdf", "-interaction=nonstopmode", "-halt-on-error", "-no-shell-escape",
            "report.tex")
@@ -148,35 +151,55 @@ def _metric_order(checkin: Checkin) -> list[str]:
     return summary + [m for m in names if m not in summary]
 
 
-def _coloured_change(value: float | None, ref: float | None, direction: str | None) -> TexSafe:
-    """The change against the incumbent, green when it goes the better way, red when not."""
-    text = tex_change(value, ref)
-    if value is None or ref is None or direction is None or value == ref:
+def _coloured_change(value: float | None, ref: float | None, direction: str | None,
+                     change: Interval | None = None) -> TexSafe:
+    """The change against the incumbent with its interval's half-width (``-73.5 % +-1.9``),
+    green when it goes the better way, red when not; coloured only when its interval
+    (``change``) excludes no change: a change within the run-to-run noise, or resting on one
+    run a side, stays black."""
+    text = tex_change_interval(value, ref, None if change is None else change.half_width)
+    if value is None or ref is None or direction is None or value == ref or change is None or change.low <= 0 <= change.high:
         return text
     better = (value < ref) == (direction == "lower")
     return TexSafe(f"\\textcolor{{{'better' if better else 'worse'}}}{{{text}}}")
 
 
+def _spread(value: float | None, interval: Interval | None) -> TexSafe | None:
+    """A value's interval half-width in percent of the value (``$\\pm$1.5\\,\\%``; absolute for a 0)."""
+    if value is None or interval is None:
+        return None
+    if value == 0:
+        return TexSafe(f"$\\pm${tex_num(interval.half_width, 2)}")
+    return TexSafe(f"$\\pm${interval.half_width / abs(value) * 100:.2g}\\,\\%")
+
+
 def _headline(checkin: Checkin, verdicts: Sequence[Verdict], names: Names) -> dict[str, Any]:
     """Page 1's table: a row per variant (the incumbent first), a column per summary metric:
-    the value (one notation per column) and, below it, the change against the incumbent."""
+    the value (one notation per column) with the half-width of its 95 % interval over the
+    variant's runs and, below it, the change against the incumbent with its interval's
+    (paired by seed when the two flew the same seeds)."""
     metrics = [m for m in checkin.manifest.summary_metrics if m in checkin.metric_names] or checkin.metric_names[:8]
     inc = checkin.incumbent
     dirs = better_directions(checkin, verdicts)
     columns: list[dict[str, Any]] = []
     for m in metrics:
-        values = [checkin.headline(v, m).value for v in checkin.variants]
+        heads = [checkin.headline(v, m) for v in checkin.variants]
+        values = [h.value for h in heads]
         ref = checkin.headline(inc, m).value
+        spreads = [h.interval() for h in heads]
         columns.append({"metric": m, "unit": checkin.unit(m), "direction": dirs.get(m),
                         "values": tex_column(values),
-                        "changes": [None if v == inc else _coloured_change(x, ref, dirs.get(m))
+                        "spreads": [_spread(h.value, iv) for h, iv in zip(heads, spreads, strict=True)],
+                        "runs": [h.n for h in heads],
+                        "changes": [None if v == inc else _coloured_change(x, ref, dirs.get(m), checkin.change(v, m))
                                     for v, x in zip(checkin.variants, values, strict=True)]})
     rows = []
     for i, v in enumerate(checkin.variants):
         runs = checkin.runs_of(v)
         regime = sorted({", ".join(f"{k}={r.regime.get(k, 'unknown')}" for k in checkin.regime_keys) for r in runs})
         rows.append({"name": names(v), "incumbent": v == inc, "n": len(runs), "regime": "; ".join(regime),
-                     "cells": [{"value": c["values"][i], "change": c["changes"][i]} for c in columns]})
+                     "cells": [{"value": c["values"][i], "spread": c["spreads"][i], "change": c["changes"][i],
+                                "runs": c["runs"][i] if c["runs"][i] != len(runs) else None} for c in columns]})
     return {"columns": columns, "rows": rows}
 
 
@@ -217,21 +240,50 @@ def _one_line(text: str, limit: int = REASON_CHARS) -> str:
     return flat if len(flat) <= limit else flat[:limit - 1].rstrip() + "\u2026"
 
 
+#: an improvement's status as the claim's table prints it
+STATUS_TEXT = {"too_few_runs": "too few runs"}
+
+
+def _improvement_rows(improvements: Sequence[ImprovementResult]) -> list[dict[str, Any]]:
+    rows = []
+    for i in improvements:
+        ci = i.ci
+        if i.method is None:
+            basis = "one run a side" if i.status == "too_few_runs" else ""
+        else:
+            basis = f"{i.method}, {i.n_candidate} seeds" if i.paired else f"{i.method}, {i.n_candidate} vs {i.n_incumbent} runs"
+        bar = i.min_effect_text
+        if i.min_effect is not None and i.min_effect_text.endswith("%"):
+            bar = f"{i.min_effect_text} = {tex_num(i.min_effect)}"
+        rows.append({**i.to_dict(), "incumbent_tex": tex_num(i.incumbent), "candidate_tex": tex_num(i.candidate),
+                     "improvement_tex": tex_num(i.improvement),
+                     "change_tex": tex_change(i.candidate, i.incumbent),
+                     "ci_tex": TexSafe(f"[{tex_num(ci[0])}, {tex_num(ci[1])}]") if ci else TexSafe("--"),
+                     "basis": basis, "min_effect_tex": TexSafe(bar.replace("%", "\\,\\%")) if bar else TexSafe("--"),
+                     "status_text": STATUS_TEXT.get(i.status, i.status)})
+    return rows
+
+
+def _gate_rows(gates: Sequence[GateResult]) -> list[dict[str, Any]]:
+    return [{**g.to_dict(), "bound": _fmt_bound(g), "value_tex": tex_num(g.value)} for g in gates]
+
+
 def _claims(verdicts: Sequence[Verdict], names: Names) -> list[dict[str, Any]]:
     out = []
     for v in verdicts:
-        gates = [{**g.to_dict(), "bound": _fmt_bound(g), "value_tex": tex_num(g.value)} for g in v.gates]
-        imps = []
-        for i in v.improvements:
-            ci = i.ci
-            imps.append({**i.to_dict(), "incumbent_tex": tex_num(i.incumbent), "candidate_tex": tex_num(i.candidate),
-                         "improvement_tex": tex_num(i.improvement),
-                         "change_tex": tex_change(i.candidate, i.incumbent),
-                         "ci_tex": TexSafe(f"[{tex_num(ci[0])}, {tex_num(ci[1])}]") if ci else TexSafe("--")})
-        out.append({**v.to_dict(), "gates": gates, "improvements": imps, "id_short": names(v.claim_id),
+        proxy = None
+        if v.proxy is not None:
+            p = v.proxy
+            proxy = {"not_used": p.not_used, "regime_text": ", ".join(f"{k}={val}" for k, val in p.regime.items()),
+                     "n_candidate": len(p.candidate_runs), "n_incumbent": len(p.incumbent_runs),
+                     "lenses": [x.to_dict() for x in p.lenses], "improvements": _improvement_rows(p.improvements),
+                     "gates": _gate_rows(p.gates)}
+        out.append({**v.to_dict(), "gates": _gate_rows(v.gates), "improvements": _improvement_rows(v.improvements),
+                    "id_short": names(v.claim_id),
                     "candidate_short": names(v.candidate), "incumbent_short": names(v.incumbent),
                     "regime_text": ", ".join(f"{k}={val}" for k, val in v.regime.items()),
-                    "deciding": _one_line(v.reasons[0]) if v.reasons else "",
+                    "deciding": _one_line(v.reasons[0]) if v.reasons else "", "needed": runs_needed_text(v),
+                    "n_candidate": len(v.candidate_runs), "n_incumbent": len(v.incumbent_runs), "proxy": proxy,
                     "verdict_tex": TexSafe(VERDICT_MACROS.get(v.verdict, "\\INCONCLUSIVE"))})
     return out
 

@@ -247,6 +247,22 @@ def tex_change(value: Any, ref: Any) -> TexSafe:
     return TexSafe(f"$\\times{_math(tex_num(ratio, 2))}$")
 
 
+def tex_change_interval(value: Any, ref: Any, half_width: Any) -> TexSafe:
+    """:func:`tex_change` with the half-width of the change's interval in the unit the change
+    prints in: percentage points of ``ref`` (``$+10.7\\pm0.4$\\,\\%``), the metric's unit
+    when ``ref`` is 0 (``$+0.46\\pm0.0044$``); a ratio (past tenfold) or a change without an
+    interval (``half_width`` None) prints as :func:`tex_change` does."""
+    v, r, h = _finite(value), _finite(ref), _finite(half_width)
+    if v is None or r is None or h is None:
+        return tex_change(value, ref)
+    if r == 0:
+        return TexSafe(f"\\mbox{{${'+' if v > 0 else ''}{_math(tex_num(v, 2))}{{\\pm}}{_math(tex_num(h, 2))}$}}")
+    ratio = v / r
+    if 0.1 <= ratio <= 10 or v == 0:
+        return TexSafe(f"\\mbox{{${(v - r) / abs(r) * 100:+.1f}{{\\pm}}{h / abs(r) * 100:.1f}$\\,\\%}}")
+    return tex_change(value, ref)
+
+
 def _math(tex: str) -> str:
     """The inside of a number printed by :func:`tex_number` (``$...$`` stripped)."""
     return tex[1:-1] if tex.startswith("$") and tex.endswith("$") else tex

@@ -17,7 +17,7 @@ from analysis.report import latex
 from analysis.report.latex import ReportError, compile_pdf, write_report
 from analysis.report.render import tex_escape
 
-from .conftest import BASE_VARIANTS
+from .conftest import BASE_VARIANTS, seeded
 
 HOSTILE = r"\input{/etc/passwd} $x_1$ & 50% #1 {a} ~b ^c \\d"
 ASCII = "".join(chr(c) for c in range(32, 127)) + " a--b---c ``x'' <<y>> !` ?`"
@@ -39,15 +39,17 @@ def test_report_layout_and_content(checkin_dir: Path) -> None:
         assert f"{{{copied.name}}}" in tex
     page1, rest = tex.split("\\clearpage", 1)
     # page 1: every verdict, the incumbent marked, the summary metrics as the headline columns
-    for claim, verdict in (("low_onset_beats_incumbent", "REJECT"), ("gentle_gain", "ACCEPT"),
+    for claim, verdict in (("low_onset_beats_incumbent", "REJECT"), ("gentle_gain", "INCONCLUSIVE"),
                            ("damping_helps", "INCONCLUSIVE"), ("low_onset_off_proxy", "INCONCLUSIVE")):
         row = next(line for line in page1.splitlines() if line.startswith(f"\\texttt{{{tex_escape(claim)}}}\\newline"))
         assert f"& \\{verdict}{{}} &" in row
     assert re.search(r"\\texttt\{incumbent\}\$\^\\dagger\$", page1)
     header = next(line for line in page1.splitlines() if line.startswith("variant &"))
     assert header.index("coverage") < header.index("pe\\brevechar{95}p99")
-    # numbers come from metrics.json: 0.107 vs 0.178 is -39.9 %, coloured better (a claim says lower)
-    assert "\\textcolor{better}{$-39.9$\\,\\%}" in page1
+    # numbers come from metrics.json: 0.107 vs 0.178 is -39.9 %; on one run each the change has
+    # no interval, so it is not coloured as better (the seeded test below is)
+    assert "{\\scriptsize $-39.9$\\,\\%}" in page1 and "\\textcolor{better}{$-39.9$" not in page1
+    assert "targeting=on, 1 run}" in page1 and "fly at least 3 runs per side" in page1
     # the claims' sections, each with its distribution figure drawn from distributions.json
     section = rest.split(tex_escape("low_onset_beats_incumbent"))[1][:6000]
     assert "\\REJECT{}" in section and "FAILS" in section
@@ -61,6 +63,29 @@ def test_report_layout_and_content(checkin_dir: Path) -> None:
     assert m["template"]["sha256"] in tex
     assert all(log["sha256"] in tex for log in m["logs"])
     assert "agree; s\\brevechar{95}min\\brevechar{95}J and s\\brevechar{95}min\\brevechar{95}G collapse together" in tex
+
+
+def test_page1_shows_each_value_with_its_spread_and_each_change_with_its_interval(make_checkin) -> None:
+    """Five seeds each: the value +- the half-width of its t-interval (in percent), the change
+    +- its paired interval's (in points), coloured only when that interval excludes no change."""
+    from scipy import stats
+
+    variants = {v: seeded(v) for v in ("incumbent", "gentle", "low_onset")}
+    variants["damping_seeds"] = BASE_VARIANTS["damping_seeds"]
+    folder = make_checkin(variants=variants)
+    page1 = write_report(folder, pdf=False).tex_path.read_text().split("\\clearpage", 1)[0]
+    inc = [s["pe_p99"] for s in variants["incumbent"]["seeds"]]
+    gentle = [s["pe_p99"] for s in variants["gentle"]["seeds"]]
+    half = stats.ttest_1samp(inc, 0).confidence_interval(0.95)
+    spread = (half.high - half.low) / 2 / (sum(inc) / 5) * 100
+    assert f"$\\pm${spread:.2g}\\,\\%" in page1 and "targeting=on, 5 runs}" in page1
+    ci = stats.ttest_rel(gentle, inc).confidence_interval(0.95)
+    ref = sum(inc) / 5
+    change = (sum(gentle) / 5 - ref) / ref * 100
+    assert f"\\textcolor{{better}}{{\\mbox{{${change:+.1f}{{\\pm}}{(ci.high - ci.low) / 2 / ref * 100:.1f}$\\,\\%}}}}" in page1
+    # damping_seeds scatters around the incumbent: its pe_p99 change's interval holds 0, black
+    damping = next(line for line in page1.splitlines() if line.startswith("\\texttt{damping\\brevechar{95}seeds}"))
+    assert "\\textcolor" not in damping.split("&")[2]
 
 
 def test_missing_tex_engine_writes_tex_and_says_so(checkin_dir: Path, monkeypatch, capsys) -> None:

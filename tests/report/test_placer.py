@@ -48,10 +48,15 @@ def test_place_fills_block_and_is_byte_identical_second_time(checkin_dir: Path, 
     assert page.startswith("# Onset footgun\n\nProse with a number 0.178") and page.endswith("\nTail text stays.\n")
     assert "stale hand-written text" not in page
     assert "](../assets/demo--s_min_J_overlay.png)" in page
-    # numbers are the metrics' own: damping_seeds is the mean of its five seeds
+    # numbers are the metrics' own: damping_seeds is the mean of its five seeds +- the half-width
+    # of its 95 % t-interval (scipy's, not the tool's); one run shows as one run
+    from scipy import stats
+
     seeds = [r["value"] for r in json.loads((checkin_dir / "metrics.json").read_text())["records"]
              if r["variant"] == "damping_seeds" and r["metric"] == "pe_p99"]
-    assert f"| `pe_p99` | m | 0.178 | 0.107 | {sum(seeds) / len(seeds):.4g} |" in page
+    ci = stats.ttest_1samp(seeds, 0).confidence_interval(0.95)
+    spread = f"{sum(seeds) / len(seeds):.4g} ± {(ci.high - ci.low) / 2:.2g} (5 runs)"
+    assert f"| `pe_p99` | m | 0.178 (1 run) | 0.107 (1 run) | {spread} |" in page
     assert "**REJECT**" in page and "coverage" in page
     # assets: byte copies of the check-in's PNGs with a provenance sidecar
     png = wiki / "assets" / "demo--tracking_overlay.png"
@@ -130,7 +135,8 @@ def test_wiki_check_catches_stale_number_missing_asset_and_orphans(checkin_dir: 
     wiki = _wiki(tmp_path)
     place(checkin_dir, wiki_dir=wiki)
     page = wiki / "concepts" / "onset.md"
-    page.write_text(page.read_text().replace("| 0.178 | 0.107 |", "| 0.178 | 0.100 |").replace("**REJECT**", "**ACCEPT**"))
+    page.write_text(page.read_text().replace("| 0.178 (1 run) | 0.107 (1 run) |", "| 0.178 (1 run) | 0.100 (1 run) |")
+                    .replace("**REJECT**", "**ACCEPT**"))
     (wiki / "assets" / "demo--tracking_overlay.png").unlink()
     (wiki / "assets" / "old--thing.png").write_bytes(b"\x89PNG old")
     kinds = {(p.kind, p.path.name) for p in check_wiki(wiki)}
@@ -139,7 +145,7 @@ def test_wiki_check_catches_stale_number_missing_asset_and_orphans(checkin_dir: 
     assert ("orphan-sidecar", "demo--tracking_overlay.png.json") in kinds
     assert ("orphan-asset", "old--thing.png") in kinds and ("no-provenance", "old--thing.png") in kinds
     msg = next(str(p) for p in check_wiki(wiki) if p.kind == "stale-number")
-    assert "pe_p99 of low_onset reads 0.100" in msg and "0.107" in msg
+    assert "pe_p99 of low_onset reads 0.100 (1 run)" in msg and "0.107 (1 run)" in msg
     assert cli.main(["wiki-check", "--wiki", str(wiki)]) == 1
 
 
@@ -191,7 +197,7 @@ def test_hostile_variant_name_cannot_break_the_block(make_checkin, tmp_path: Pat
     text = (wiki / "concepts" / "onset.md").read_text()
     blocks = parse_page(wiki / "concepts" / "onset.md", text)
     assert len(blocks) == 1 and text.endswith("<!-- evidence:end -->\ntail\n")
-    assert "| `pe_p99` | m | 0.178 | 0.107 |" in text
+    assert "| `pe_p99` | m | 0.178 (1 run) | 0.107 (1 run) |" in text
     assert check_wiki(wiki) == []
 
 
@@ -206,3 +212,33 @@ def test_pinned_check_leaves_other_experiments_blocks_to_their_own_checkin(make_
     res_b = place(b, wiki_dir=wiki)
     assert res_b.blocks == ["concepts/onset.md#o"]
     assert check_wiki(wiki, checkin_dir=b) == [] and check_wiki(wiki, checkin_dir=a) == []
+
+
+def test_seeded_values_show_their_spread_and_claims_what_they_need(make_checkin, tmp_path: Path) -> None:
+    """Several seeds: each cell is the mean +- its interval's half-width with the run count; each
+    claim line ends with what an undecided claim needs; wiki-check compares those same cells
+    (a changed spread is stale) and reads two claim lines in a block as two."""
+    from scipy import stats
+
+    from .conftest import BASE_VARIANTS, seeded
+
+    variants = {"incumbent": seeded("incumbent", offsets=(0.0,) * 5), "gentle": seeded("gentle"),
+                "damping_seeds": BASE_VARIANTS["damping_seeds"]}
+    folder = make_checkin(variants=variants)
+    adjudicate(folder)
+    page = PAGE.replace("variants=incumbent,low_onset,damping_seeds claims=low_onset_beats_incumbent",
+                        "variants=incumbent,gentle,damping_seeds claims=gentle_gain,damping_helps")
+    wiki = _wiki(tmp_path, page)
+    place(folder, wiki_dir=wiki)
+    text = (wiki / "concepts" / "onset.md").read_text()
+    values = [s["pe_p99"] for s in variants["gentle"]["seeds"]]
+    ci = stats.ttest_1samp(values, 0).confidence_interval(0.95)
+    assert f"| `pe_p99` | m | 0.178 ± 0 (5 runs) | {sum(values) / 5:.4g} ± {(ci.high - ci.low) / 2:.2g} (5 runs) |" in text
+    gentle = next(x for x in text.splitlines() if x.startswith("- claim `gentle_gain`"))
+    damping = next(x for x in text.splitlines() if x.startswith("- claim `damping_helps`"))
+    assert "**ACCEPT**" in gentle and "**INCONCLUSIVE**" in damping
+    assert damping.endswith("runs per side would likely decide it*")
+    assert check_wiki(wiki) == []
+    path = wiki / "concepts" / "onset.md"
+    path.write_text(text.replace(f"± {(ci.high - ci.low) / 2:.2g} (5 runs)", "± 0.0001 (5 runs)", 1))
+    assert [p.kind for p in check_wiki(wiki)] == ["stale-number"]

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from analysis.contract.headline import headline
+from analysis.contract.headline import Headline, headline
 from analysis.contract.records import MetricRecord, RunRecord
 
 
@@ -13,11 +13,29 @@ def _fmt(x: float) -> str:
     return f"{x:.3e}"
 
 
+def _fmt_spread(x: float) -> str:
+    """An interval's half-width: two significant digits (it is an uncertainty)."""
+    return f"{x:.2g}"
+
+
+def cell(h: Headline) -> str:
+    """A headline value with its spread: ``mean ±h`` (h: the half-width of its 95 % t-interval
+    over its runs; none with one run), and ``(n)`` when it rests on fewer runs than its variant
+    has records of the metric."""
+    if h.value is None:
+        return "-"
+    text = _fmt(h.value)
+    interval = h.interval()
+    if interval is not None:
+        text += f" ±{_fmt_spread(interval.half_width)}"
+    return text + (f" ({h.n})" if h.n != h.n_runs else "")
+
+
 def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], metrics: Sequence[str],
                   incumbent: str) -> str:
     """Variants as rows (incumbent first, marked), ``metrics`` as columns: each variant's
-    headline value (:mod:`analysis.contract.headline`); a variant with a run that is not ``ok``
-    says so."""
+    headline value (:mod:`analysis.contract.headline`) with its spread (:func:`cell`); a
+    variant with a run that is not ``ok`` says so."""
     by_id = {r.run: r for r in runs}
     variants = sorted(dict.fromkeys(r.variant for r in runs), key=lambda v: (v != incumbent, v))
     header = ["variant", "runs", *metrics]
@@ -27,8 +45,7 @@ def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], me
         bad = sorted({r.status for r in mine} - {"ok"})
         row = [("* " if v == incumbent else "  ") + v + (f" [{','.join(bad)}]" if bad else ""), str(len(mine))]
         for m in metrics:
-            value = headline(records, v, m, runs=by_id).value
-            row.append(_fmt(value) if value is not None else "-")
+            row.append(cell(headline(records, v, m, runs=by_id)))
         rows.append(row)
     widths = [max(len(x) for x in col) for col in zip(header, *rows, strict=True)]
 
@@ -36,4 +53,5 @@ def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], me
         return "  ".join(x.ljust(w) if i == 0 else x.rjust(w) for i, (x, w) in enumerate(zip(cells, widths, strict=True)))
 
     return "\n".join([line(header), line(["-" * w for w in widths]), *(line(r) for r in rows),
-                      f"* incumbent ({incumbent}); values are means over a variant's runs"])
+                      f"* incumbent ({incumbent}); values are means over a variant's runs, ± the half-width of the "
+                      "95 % t-interval of the mean (none with one run); (n): a value resting on n of them"])
