@@ -36,7 +36,7 @@ def rosbag2_mcaps(rosbag2_dir: Path) -> list[Path]:
 @pytest.fixture(scope="session")
 def pickplace_logs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The pick-and-place example's campaign (a fixed-base arm logged with standard ROS 2
-    messages), simulated once per test session: every variant, two seeds."""
+    messages), simulated once per test session: every variant, three seeds."""
     from analysis.demo.pickplace import simulate_campaign
 
     out = tmp_path_factory.mktemp("pickplace") / "logs"

@@ -15,7 +15,7 @@ robot:
   joints: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5, panda_joint6, panda_joint7]
   gripper: [panda_finger_joint1, panda_finger_joint2]
 regime_keys: [shelf]
-seeds: 2
+seeds: 3   # the fewest runs per side a claim can be accepted on (evidence.min_runs' default)
 base:
   task:
     shelf: far

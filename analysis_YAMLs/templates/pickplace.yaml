@@ -129,7 +129,7 @@ claims:
     regime: {shelf: near}
     improves:
       - {metric: oe_p99, direction: lower}
-      - {metric: margin_min, direction: higher}
+      - {metric: margin_min, direction: higher, min_effect: 0.01}   # rad: the incumbent's margin is ~0, a percentage of it means nothing
     gates:
       - {metric: s_min_J_min, op: ">=", value: 0.05}
       - {metric: pe_p99, op: "<=", relative: 1.5}

@@ -129,7 +129,7 @@ def checked_in(pickplace_logs: Path, tmp_path_factory: pytest.TempPathFactory) -
 
 def test_metrics_equal_numpy_on_mcap_ros2_decoded_logs(checked_in: Path, pickplace_logs: Path) -> None:
     ck = load_checkin(checked_in)
-    assert len(ck.runs) == 12 and all(r.status == "ok" for r in ck.runs), [r.reasons for r in ck.runs]
+    assert len(ck.runs) == 18 and all(r.status == "ok" for r in ck.runs), [r.reasons for r in ck.runs]
     assert ck.regime_keys == ("shelf",) and {r.regime["shelf"] for r in ck.runs} == {"far", "near"}
     for run in ck.runs[::3]:  # a sample of the runs, every variant's shelf among them
         want = _reference(Path(run.log))

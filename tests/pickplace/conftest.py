@@ -1,4 +1,4 @@
-"""The pick-and-place campaign, simulated once per test session (all variants, two seeds)."""
+"""The pick-and-place campaign, simulated once per test session (all variants, three seeds)."""
 from __future__ import annotations
 
 from pathlib import Path

@@ -28,7 +28,7 @@ def test_the_shipped_campaign_loads() -> None:
     assert camp.robot.urdf.resolve() == (CAMPAIGN.parent.parent / "robots" / "panda.urdf").resolve()
     assert camp.regime_keys == ("shelf",) and camp.gripper == ("panda_finger_joint1", "panda_finger_joint2")
     runs = camp.runs()
-    assert len(runs) == 12 and {r.regime["shelf"] for r in runs} == {"far", "near"}
+    assert len(runs) == 18 and {r.regime["shelf"] for r in runs} == {"far", "near"}
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [

@@ -33,7 +33,7 @@ def measured(decoded: dict[str, Decoded]) -> dict[str, Measured]:
 
 def test_campaign_files_and_metadata(campaign_logs: dict[str, Path], decoded: dict[str, Decoded]) -> None:
     variants = ["incumbent", "low_onset", "jl_avoid", "incumbent_near", "low_onset_near", "jl_avoid_near"]
-    assert sorted(campaign_logs) == sorted(f"{v}_s{s}" for v in variants for s in (0, 1))
+    assert sorted(campaign_logs) == sorted(f"{v}_s{s}" for v in variants for s in (0, 1, 2))
     assert not [p for p in next(iter(campaign_logs.values())).parent.parent.iterdir() if "staging" in p.name]
     for name, d in decoded.items():
         meta = d.metadata["pickplace_run"]
