@@ -1,13 +1,13 @@
-"""Report-stage benchmark: bootstrap CI, adjudication, report render/compile, wiki placement.
+"""Report-stage benchmark: the claims' intervals, adjudication, report render/compile, wiki placement.
 
-    .venv/bin/python bench/bench_report.py [--checkin DIR] [--repeats 7] [--resamples 2000]
+    .venv/bin/python bench/bench_report.py [--checkin DIR] [--repeats 7]
 
 Without --checkin, a real demo check-in is made first under bench/out/report/ (`checkin
 simulate` of four demo variants for 20 s, then `checkin run`). In one run:
 
-  bootstrap_ci        analysis.report.claims.bootstrap_ci (numpy, vectorized) for 5 vs 1 and
-                      50 vs 50 runs; baseline: the same percentile bootstrap as a plain Python
-                      loop (random.choices + statistics.fmean), the textbook way
+  compare             analysis.inference.compare (the interval of a claimed improvement: paired t
+                      over 5 seeds, Welch t over 50 vs 50 runs); baseline: scipy.stats'
+                      ttest_rel / ttest_ind(equal_var=False).confidence_interval, which agree
   evaluate            every claim of the check-in (load + four lenses), no file written
   adjudicate          evaluate + CLAIMS.md / claims.jsonl appends + verdicts.json
   render .tex         write_report(pdf=False)
@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import random
 import shutil
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -36,7 +35,8 @@ sys.path.insert(0, str(ROOT))
 from benchutil import median_time as median_s  # noqa: E402
 
 from analysis.contract.folder import load_checkin  # noqa: E402
-from analysis.report.claims import adjudicate, bootstrap_ci, evaluate  # noqa: E402
+from analysis.inference import compare  # noqa: E402
+from analysis.report.claims import adjudicate, evaluate  # noqa: E402
 from analysis.report.latex import compile_pdf, write_report  # noqa: E402
 from analysis.report.placer import place  # noqa: E402
 from analysis.report.wiki_check import check_wiki  # noqa: E402
@@ -44,14 +44,6 @@ from analysis.report.wiki_check import check_wiki  # noqa: E402
 CHECKIN = ROOT / "bench" / "out" / "report"
 
 
-
-
-def python_bootstrap(cand: list[float], inc: list[float], resamples: int, confidence: float) -> tuple[float, float]:
-    rnd = random.Random(1)
-    diffs = sorted(statistics.fmean(rnd.choices(inc, k=len(inc))) - statistics.fmean(rnd.choices(cand, k=len(cand)))
-                   for _ in range(resamples))
-    alpha = (1 - confidence) / 2
-    return diffs[int(alpha * (resamples - 1))], diffs[int((1 - alpha) * (resamples - 1))]
 
 
 def make_checkin() -> Path:
@@ -73,22 +65,26 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--checkin", type=Path)
     ap.add_argument("--repeats", type=int, default=7)
-    ap.add_argument("--resamples", type=int, default=2000)
     ap.add_argument("--compile-repeats", type=int, default=3, help="repeats of the PDF compile (median)")
     args = ap.parse_args()
     folder = args.checkin or make_checkin()
     rows: list[tuple[str, float, str, str]] = []
 
+    from scipy import stats
+
     rng = random.Random(0)
-    for n_c, n_i in ((5, 1), (50, 50)):
-        cand = [0.17 + rng.gauss(0, 0.01) for _ in range(n_c)]
-        inc = [0.178 + rng.gauss(0, 0.01) for _ in range(n_i)]
-        ours = median_s(lambda: bootstrap_ci(cand, inc, -1.0, confidence=0.95, resamples=args.resamples, seed=1), args.repeats)
-        base = median_s(lambda: python_bootstrap(cand, inc, args.resamples, 0.95), args.repeats)
-        lo_n, hi_n = bootstrap_ci(cand, inc, -1.0, confidence=0.95, resamples=20000, seed=1)
-        lo_p, hi_p = python_bootstrap(cand, inc, 20000, 0.95)
-        assert abs(lo_n - lo_p) < 2e-3 and abs(hi_n - hi_p) < 2e-3, "the two bootstraps disagree"
-        rows.append((f"bootstrap_ci {n_c} vs {n_i} runs, B={args.resamples}", ours * 1e3, "python loop", f"{base / ours:.1f}"))
+    for n, paired in ((5, True), (50, False)):
+        cand = [0.17 + rng.gauss(0, 0.01) for _ in range(n)]
+        inc = [0.178 + rng.gauss(0, 0.01) for _ in range(n)]
+        seeds = list(range(n))
+        other = seeds if paired else [s + n for s in seeds]
+        ours = median_s(lambda: compare(cand, inc, seeds, other), args.repeats)
+        test = (lambda: stats.ttest_rel(cand, inc)) if paired else (lambda: stats.ttest_ind(cand, inc, equal_var=False))
+        base = median_s(lambda: test().confidence_interval(0.95), args.repeats)
+        interval, _ = compare(cand, inc, seeds, other)
+        ref = test().confidence_interval(0.95)
+        assert abs(interval.low - ref.low) < 1e-12 and abs(interval.high - ref.high) < 1e-12, "scipy disagrees"
+        rows.append((f"compare {n} vs {n} runs ({interval.method})", ours * 1e3, "scipy.stats", f"{base / ours:.1f}"))
 
     checkin = load_checkin(folder)
     rows.append(("evaluate (all claims)", median_s(lambda: evaluate(checkin), args.repeats) * 1e3, "-", "-"))

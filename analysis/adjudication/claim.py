@@ -67,24 +67,25 @@ def improvement(ctx: Context, claimed: Improve) -> ImprovementResult:
     iv = call.interval
     if iv is None:
         if len(cand) == 1 and len(inc) == 1:
-            reason = f"{change}; one run each: the run-to-run spread is unknown"
+            reason = f"{change}: one run each: the run-to-run spread is unknown"
         else:
             lone = ctx.spec.candidate if len(cand) < 2 else ctx.incumbent
-            reason = f"{change}; {lone} has one usable run: its run-to-run spread is unknown"
+            reason = f"{change}: {lone} has one usable run: its run-to-run spread is unknown"
     else:
-        ci = (f"{ev.confidence:.0%} interval of the improvement [{_num(iv.low)}, {_num(iv.high)}]{unit} "
+        ci = (f"{ev.confidence * 100:g} % interval of the improvement [{_num(iv.low)}, {_num(iv.high)}]{unit} "
               f"({iv.method}, {_runs_text(call.n, iv.paired)})")
         needed = (f"; about {call.runs_needed} runs per side would likely decide it" if call.runs_needed is not None
                   else "; the improvement sits at min_effect: no number of runs would likely decide it")
         if call.status == "improved":
-            reason = f"{change}; {ci} lies above {bar}"
+            reason = f"{change}: improved beyond {bar} ({ci} lies above it)"
         elif call.status == "absent":
-            reason = f"{change}; {ci} lies below {bar}: no improvement that counts"
+            reason = f"{change}: no improvement that counts ({ci} lies below {bar})"
         elif call.status == "too_few_runs":
-            reason = f"{change}; {ci} lies above {bar} but rests on fewer than min_runs {ev.min_runs} runs per side{needed}"
+            reason = (f"{change}: beyond {bar}, but on fewer than min_runs {ev.min_runs} runs per side ({ci})"
+                      f"{needed}")
         else:
             where = "straddles zero and " if iv.low <= 0 <= iv.high and threshold > 0 else ""
-            reason = f"{change}; {ci} {where}contains {bar}: it may be smaller than what counts{needed}"
+            reason = f"{change}: may be less than what counts ({ci} {where}contains {bar}){needed}"
     return ImprovementResult(
         metric, direction, cm, im, imp, rel, None if iv is None else (iv.low, iv.high), call.status, reason,
         method=None if iv is None else iv.method, paired=call.pairing.pairs is not None and iv is not None,
