@@ -67,7 +67,7 @@ def improvement(ctx: Context, claimed: Improve) -> ImprovementResult:
     iv = call.interval
     if iv is None:
         if len(cand) == 1 and len(inc) == 1:
-            reason = f"{change}: one run each: the run-to-run spread is unknown"
+            reason = f"{change}: one run each, so no interval"
         else:
             lone = ctx.spec.candidate if len(cand) < 2 else ctx.incumbent
             reason = f"{change}: {lone} has one usable run: its run-to-run spread is unknown"

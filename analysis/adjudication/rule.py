@@ -151,7 +151,7 @@ def runs_needed_text(verdict: Verdict) -> str:
         return f"about {verdict.runs_needed} runs per side would likely decide it"
     unknown = any(i.status == "too_few_runs" and i.ci is None for i in verdict.improvements)
     if unknown and verdict.min_runs:
-        return f"fly at least {verdict.min_runs} runs per side: the run-to-run spread is unknown"
+        return f"fly at least {verdict.min_runs} runs per side to decide it"
     return ""
 
 

@@ -271,6 +271,7 @@ def _gate_rows(gates: Sequence[GateResult]) -> list[dict[str, Any]]:
 def _claims(verdicts: Sequence[Verdict], names: Names) -> list[dict[str, Any]]:
     out = []
     for v in verdicts:
+        needed = runs_needed_text(v)
         proxy = None
         if v.proxy is not None:
             p = v.proxy
@@ -282,7 +283,8 @@ def _claims(verdicts: Sequence[Verdict], names: Names) -> list[dict[str, Any]]:
                     "id_short": names(v.claim_id),
                     "candidate_short": names(v.candidate), "incumbent_short": names(v.incumbent),
                     "regime_text": ", ".join(f"{k}={val}" for k, val in v.regime.items()),
-                    "deciding": _one_line(v.reasons[0]) if v.reasons else "", "needed": runs_needed_text(v),
+                    "deciding": _one_line(v.reasons[0], REASON_CHARS - len(needed) - 2 if needed else REASON_CHARS)
+                    if v.reasons else "", "needed": needed,
                     "n_candidate": len(v.candidate_runs), "n_incumbent": len(v.incumbent_runs), "proxy": proxy,
                     "verdict_tex": TexSafe(VERDICT_MACROS.get(v.verdict, "\\INCONCLUSIVE"))})
     return out

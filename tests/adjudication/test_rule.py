@@ -91,7 +91,8 @@ def test_one_run_each_never_accepts() -> None:
     for min_runs in (1, 3):
         v = evaluate_claim(one, spec(LOWER, min_runs=min_runs))
         assert v.verdict == INCONCLUSIVE and v.improvements[0].ci is None
-        assert "one run each: the run-to-run spread is unknown" in v.improvements[0].reason
+        assert "one run each, so no interval" in v.improvements[0].reason
+        assert "one run each: the run-to-run spread is unknown (min_runs 3 per side)" in v.reasons or min_runs == 1
 
 
 def test_min_effect_both_ways() -> None:

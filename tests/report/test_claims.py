@@ -31,7 +31,7 @@ def test_low_onset_rejected_on_gates_though_tracking_improves(checkin_dir: Path)
     assert perf["pe_p99"].improvement == pytest.approx(0.178 - 0.107)
     assert perf["pe_median"].improvement == pytest.approx(0.156 - 0.074)
     assert {i.status for i in v.improvements} == {"too_few_runs"} and perf["pe_p99"].ci is None
-    assert "one run each: the run-to-run spread is unknown" in perf["pe_p99"].reason
+    assert "one run each, so no interval" in perf["pe_p99"].reason
     assert v.lens("performance").status == "inconclusive"
     failed = {g.metric for g in v.gates if g.passed is False}
     assert failed == {"s_min_J_frac_below", "coverage", "reach_p99", "z_b_p99"}
@@ -64,7 +64,7 @@ def test_one_run_each_is_never_accepted(checkin_dir: Path) -> None:
     assert v.verdict == INCONCLUSIVE
     assert "one run each: the run-to-run spread is unknown (min_runs 3 per side)" in v.reasons
     assert v.improvements[0].status == "too_few_runs" and v.runs_needed is None
-    assert runs_needed_text(v) == "fly at least 3 runs per side: the run-to-run spread is unknown"
+    assert runs_needed_text(v) == "fly at least 3 runs per side to decide it"
 
 
 def test_seeds_scattered_around_the_incumbent_are_inconclusive_with_runs_needed(make_checkin) -> None:

@@ -42,7 +42,8 @@ def test_report_layout_and_content(checkin_dir: Path) -> None:
     for claim, verdict in (("low_onset_beats_incumbent", "REJECT"), ("gentle_gain", "INCONCLUSIVE"),
                            ("damping_helps", "INCONCLUSIVE"), ("low_onset_off_proxy", "INCONCLUSIVE")):
         row = next(line for line in page1.splitlines() if line.startswith(f"\\texttt{{{tex_escape(claim)}}}\\newline"))
-        assert f"& \\{verdict}{{}} &" in row
+        runs = {"damping_helps": "5 vs 1 run", "low_onset_off_proxy": "0 vs 1 run"}.get(claim, "1 vs 1 run")
+        assert f"& \\{verdict}{{}}\\newline{{\\footnotesize {runs}}} &" in row, row
     assert re.search(r"\\texttt\{incumbent\}\$\^\\dagger\$", page1)
     header = next(line for line in page1.splitlines() if line.startswith("variant &"))
     assert header.index("coverage") < header.index("pe\\brevechar{95}p99")
