@@ -9,48 +9,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from memory_checkin import checkin
 from scipy import stats
 
 from analysis.adjudication import ACCEPT, INCONCLUSIVE, REJECT, ClaimsError, evaluate_claim, runs_needed_text
-from analysis.contract.folder import Checkin
-from analysis.contract.records import (
-    Adjudication,
-    CacheUse,
-    FileRef,
-    Manifest,
-    MetricRecord,
-    RunRecord,
-    Verdict,
-    WitnessSummary,
-)
+from analysis.contract.records import Adjudication, Verdict
 from analysis.errors import CheckinError
 from analysis.inference import decision_power
 from analysis.schema.claims import ClaimScope, ClaimSpec, Evidence, Gate, Improve, MinEffect, parse_claims
 from analysis.yamlio import parse_yaml
 
-WITNESS = WitnessSummary(n=5000, max_dev={}, tolerance={}, flagged=(), collapse_together=False, rank_correlation=None)
 #: the same per-seed noise for every variant (common random numbers), and a small own part
 COMMON = (0.04, -0.03, 0.01, 0.05, -0.02, 0.0, 0.03, -0.04, 0.02, -0.01)
 OWN = (0.002, -0.001, 0.0015, -0.002, 0.0005, 0.001, -0.0015, 0.0, 0.002, -0.0005)
-
-
-def checkin(runs: dict[str, list[tuple[object, str, dict[str, float]]]]) -> Checkin:
-    """variant -> [(seed, targeting, {metric: value})] as a loaded check-in (no files)."""
-    run_records, metrics = [], []
-    for variant, items in runs.items():
-        for k, (seed, targeting, values) in enumerate(items):
-            run = f"{variant}-{k}"
-            regime = {"targeting": targeting}
-            run_records.append(RunRecord(run=run, variant=variant, seed=seed, regime=regime, params={}, mission_id=None,
-                                         log=f"{run}.mcap", sha256=None, status="ok", witness_check=WITNESS))
-            metrics += [MetricRecord(run=run, variant=variant, seed=seed, regime=regime, metric=m, value=v, unit="m",
-                                     reducer="p99", params={}, signal=m, window="w", n=5000, n_nonfinite=0, status="ok")
-                        for m, v in values.items()]
-    manifest = Manifest(checkin_id="checkin_PM0101", experiment="x", title="x", incumbent="inc", regime_keys=("targeting",),
-                        template=FileRef("t.yaml", ""), claims_file=None, logs=(), figures=(), summary_metrics=(),
-                        witness_check=True, date="2026-12-16", cache=CacheUse(0, 2), started="", finished="",
-                        tool_version="0", git_commit="x")
-    return Checkin(path=Path("/nonexistent"), manifest=manifest, metrics=tuple(metrics), runs=tuple(run_records), figures=())
 
 
 def flown(level: float, n: int, *, own_scale: float = 1.0, own_shift: int = 3, seeds: list[object] | None = None,

@@ -5,42 +5,27 @@ from __future__ import annotations
 
 import math
 import operator
-from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from memory_checkin import checkin
 from scipy import stats
 
 from analysis.adjudication import ClaimsError, evaluate_claim
 from analysis.contract.folder import Checkin
-from analysis.contract.records import CacheUse, FileRef, Manifest, MetricRecord, RunRecord, WitnessSummary
 from analysis.schema.claims import ClaimSpec, Evidence, Gate, Improve, MinEffect
 
 OPS = {"<=": operator.le, "<": operator.lt, ">=": operator.ge, ">": operator.gt}
 value = st.floats(min_value=-10, max_value=10, allow_nan=False).map(lambda x: round(x, 3))
-WITNESS = WitnessSummary(n=5000, max_dev={}, tolerance={}, flagged=(), collapse_together=False, rank_correlation=None)
 
 
 def _checkin(cand: list[dict[str, float]], inc: list[dict[str, float]], cand_targeting: str,
              cand_seeds: list[int] | None = None) -> Checkin:
-    """A check-in of one run per entry of ``cand`` and ``inc`` (seed = index unless given)."""
-    runs, metrics = [], []
-    for variant, per_run, targeting, seeds in (("cand", cand, cand_targeting, cand_seeds), ("inc", inc, "on", None)):
-        regime = {"targeting": targeting}
-        for k, vals in enumerate(per_run):
-            seed = k if seeds is None else seeds[k]
-            run = f"{variant}_{seed}"
-            runs.append(RunRecord(run=run, variant=variant, seed=seed, regime=regime, params={}, mission_id=None,
-                                  log=f"{run}.mcap", sha256=None, status="ok", witness_check=WITNESS))
-            metrics += [MetricRecord(run=run, variant=variant, seed=seed, regime=regime, metric=m, value=v, unit="",
-                                     reducer="mean", params={}, signal=m, window="whole", n=5000, n_nonfinite=0, status="ok")
-                        for m, v in vals.items()]
-    manifest = Manifest(checkin_id="checkin_PM0101", experiment="x", title="x", incumbent="inc", regime_keys=("targeting",),
-                        template=FileRef("t.yaml", ""), claims_file=None, logs=(), figures=(), summary_metrics=(),
-                        witness_check=True, date="2026-12-16", cache=CacheUse(0, 2), started="", finished="",
-                        tool_version="0", git_commit="x")
-    return Checkin(path=Path("/nonexistent"), manifest=manifest, metrics=tuple(metrics), runs=tuple(runs), figures=())
+    """One run per entry of ``cand`` and ``inc`` (seed = index unless given)."""
+    seeds = cand_seeds or list(range(len(cand)))
+    return checkin({"cand": [(s, cand_targeting, v) for s, v in zip(seeds, cand, strict=True)],
+                    "inc": [(k, "on", v) for k, v in enumerate(inc)]}, unit="")
 
 
 def _gates_fail(gs: list[Gate], cand: list[dict[str, float]], inc: list[dict[str, float]]) -> bool:
