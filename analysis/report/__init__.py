@@ -1,9 +1,10 @@
-"""Report stage: the LaTeX run report, claims adjudication, wiki placement and wiki check.
+"""Report stage: the LaTeX run report, the claims' ledgers, wiki placement and wiki check.
 
 Public entry points (each also a ``checkin`` subcommand):
 
 - :func:`analysis.report.latex.write_report` (``checkin report``)
-- :func:`analysis.report.claims.adjudicate` (``checkin adjudicate``)
+- :func:`analysis.report.claims.adjudicate` (``checkin adjudicate``: the verdicts of
+  :mod:`analysis.adjudication`, recorded in the ledgers)
 - :func:`analysis.report.placer.place` (``checkin place``, ``validation/place_wiki_evidence.py``)
 - :func:`analysis.report.wiki_check.check_wiki` (``checkin wiki-check``, ``validation/wiki_check.py``)
 

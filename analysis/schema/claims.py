@@ -3,7 +3,7 @@
 A claim (docs/template.md, "Claims") names a candidate variant, the incumbent, the regime it
 will fly in, the metrics it claims to improve and the gates that must hold. Claims are written
 inline in the template (``claims:``) or in a file the template names (``claims_file:``); both
-are read here. Adjudication (:mod:`analysis.report.claims`) uses the parsed :class:`ClaimSpec`.
+are read here. Adjudication (:mod:`analysis.adjudication`) uses the parsed :class:`ClaimSpec`.
 """
 from __future__ import annotations
 
@@ -168,7 +168,7 @@ def parse_claims(doc: YamlDoc, path: Path_, data: Any, scope: ClaimScope) -> tup
     """Claims at ``path`` of ``doc`` (a list), checked against ``scope``.
 
     A claim that states no regime is allowed only when the template declares no regime keys;
-    then it is judged on all its runs (see :mod:`analysis.report.claims`).
+    then it is judged on all its runs (see :mod:`analysis.adjudication`).
 
     Raises:
         TemplateError: a bad claim: unknown metric or regime key, a gate with both or neither
