@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from analysis.adjudication import verdict_text
 from analysis.cli import EXIT_INCOMPLETE, EXIT_OK, outputs
 from analysis.contract.layout import CheckinPaths
 from analysis.errors import CheckinError
@@ -20,7 +21,7 @@ def main(args: argparse.Namespace) -> int:
     if not verdicts:
         print(f"{args.checkin_dir}: no claims declared")
     for v in verdicts:
-        print(f"{v.claim_id}: {v.verdict}: {'; '.join(v.reasons)}")
+        print(f"{v.claim_id}: {v.verdict}: {verdict_text(v)}")
     code = EXIT_OK
     if (CheckinPaths(folder).folder / PAGE).is_file():  # the page shows the verdicts just recorded
         try:
