@@ -30,10 +30,11 @@ from analysis.contract.layout import history_figures_dir, output_root_of
 from analysis.contract.records import ContractError, MetricRecord, Verdict
 from analysis.contract.traces import FigureTraces, load_traces
 from analysis.fsutil import atomic_write_text
+from analysis.inference.intervals import Interval
 from analysis.plots.overlay import INCUMBENT_COLOUR, Style
 from analysis.provenance import stamp
 from analysis.publish import html
-from analysis.publish.numbers import better, change, num
+from analysis.publish.numbers import better, change, change_interval, num, spread
 from analysis.views.distributions import distribution_figure, in_signal_unit, styles
 
 #: The page's file name in a check-in folder.
@@ -90,8 +91,11 @@ def _verdict_card(v: Verdict) -> dict[str, Any]:
         "lenses": [{"name": lens.name, "status": lens.status, "reasons": list(lens.reasons)} for lens in v.lenses],
         "improvements": [{"metric": i.metric, "direction": i.direction, "incumbent": num(i.incumbent),
                           "candidate": num(i.candidate), "change": change(i.candidate, i.incumbent),
-                          "ci": f"[{num(i.ci[0])}, {num(i.ci[1])}]" if i.ci else "n/a", "status": i.status}
-                         for i in v.improvements],
+                          "ci": f"[{num(i.ci[0])}, {num(i.ci[1])}]" if i.ci else "n/a", "status": i.status,
+                          "method": i.method or "no interval",
+                          "min_effect": (f"{i.min_effect_text} = {num(i.min_effect)}" if i.min_effect_text
+                                         else num(i.min_effect))} for i in v.improvements],
+        "runs_needed": v.runs_needed, "min_runs": v.min_runs,
         "gates": [{"metric": g.metric, "op": g.op, "bound": num(g.threshold),
                    "relative": None if g.relative is None else f"{num(g.relative)} x incumbent {num(g.incumbent)}",
                    "value": num(g.value), "result": "not evaluated" if g.passed is None else "holds" if g.passed
@@ -102,13 +106,23 @@ def _verdict_card(v: Verdict) -> dict[str, Any]:
 
 # --- headline numbers ------------------------------------------------------------------
 
-def _cell(h: Headline, ref: Headline | None, direction: str | None, incumbent: bool) -> dict[str, Any]:
-    """One headline cell: the value, what it rests on, and its change against the incumbent.
-    The value and its weakness come from the :class:`Headline` record alone."""
-    return {"value": num(h.value), "sort": h.value if h.value is not None and math.isfinite(h.value) else None,
-            "n": h.n, "n_runs": h.n_runs, "weak": h.n < h.n_runs, "runs": [f"{r}: {num(x)}" for r, x in zip(h.runs, h.values, strict=True)],
-            "change": None if incumbent or ref is None else change(h.value, ref.value),
-            "better": None if incumbent or ref is None else better(h.value, ref.value, direction)}
+def _cell(h: Headline, ref: Headline | None, direction: str | None, incumbent: bool,
+          moved: Interval | None) -> dict[str, Any]:
+    """One headline cell, from the :class:`Headline` record alone: the value with its interval
+    over the variant's runs, what it rests on (fewer runs than the variant has: weak), and the
+    change against the incumbent with its interval (``moved``: paired by seed when it can be),
+    called better or worse only when that interval excludes no change (the PDF's rule)."""
+    interval = h.interval()
+    cell: dict[str, Any] = {
+        "value": num(h.value), "sort": h.value if h.value is not None and math.isfinite(h.value) else None,
+        "spread": spread(h.value, None if interval is None else interval.half_width),
+        "n": h.n, "n_runs": h.n_runs, "weak": h.n < h.n_runs,
+        "runs": [f"{r}: {num(x)}" for r, x in zip(h.runs, h.values, strict=True)], "change": None, "better": None}
+    if not incumbent and ref is not None:
+        cell["change"] = change_interval(h.value, ref.value, None if moved is None else moved.half_width)
+        decided = moved is not None and not moved.low <= 0 <= moved.high
+        cell["better"] = better(h.value, ref.value, direction) if decided else None
+    return cell
 
 
 def headline_table(checkin: Checkin, verdicts: Sequence[Verdict]) -> dict[str, Any]:
@@ -125,7 +139,8 @@ def headline_table(checkin: Checkin, verdicts: Sequence[Verdict]) -> dict[str, A
         cells = []
         for m in metrics:
             ref = checkin.headline(checkin.incumbent, m) if checkin.incumbent in checkin.variants else None
-            cells.append(_cell(checkin.headline(v, m), ref, dirs.get(m), v == checkin.incumbent))
+            moved = None if v == checkin.incumbent or ref is None else checkin.change(v, m)
+            cells.append(_cell(checkin.headline(v, m), ref, dirs.get(m), v == checkin.incumbent, moved))
         rows.append({"variant": v, "incumbent": v == checkin.incumbent, "runs": len(runs),
                      "regime": "; ".join(sorted({regime_text(r.regime) for r in runs})),
                      "status": ", ".join(sorted({r.status for r in runs})), "cells": cells})

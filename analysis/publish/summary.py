@@ -75,8 +75,9 @@ def summary_markdown(checkin: Checkin, verdicts: Sequence[Verdict], *, page_link
     table = headline_table(checkin, verdicts)
     if table["columns"]:
         out += ["### Headline numbers", "",
-                "Means over each variant's usable runs; below each value its change against the incumbent "
-                "(better / worse in the direction the metric or a claim declares).", ""]
+                "Means over each variant's usable runs ± their 95 % interval; below each value its change against "
+                "the incumbent ± its 95 % interval (better / worse in the direction the metric or a claim declares, "
+                "only when that interval excludes no change).", ""]
         head = ["variant"] + [f"{md(c['metric'])}" + (f" [{md(c['unit'])}]" if c["unit"] and c["unit"] != "1" else "")
                               + {"lower": " ↓", "higher": " ↑"}.get(c["direction"] or "", "") for c in table["columns"]]
         out += ["| " + " | ".join(head) + " |", "|---" + "|---:" * len(table["columns"]) + "|"]
@@ -84,7 +85,8 @@ def summary_markdown(checkin: Checkin, verdicts: Sequence[Verdict], *, page_link
             cells = [md(r["variant"], NAME_CHARS) + (" (incumbent)" if r["incumbent"] else "")
                      + (f" ({r['runs']} runs)" if r["runs"] != 1 else "")]
             for c in r["cells"]:
-                text = md(c["value"]) + (f" ({c['n']} of {c['n_runs']} runs)" if c["weak"] else "")
+                text = md(c["value"]) + (f" {md(c['spread'])}" if c["spread"] else "") + \
+                    (f" ({c['n']} of {c['n_runs']} runs)" if c["weak"] else "")
                 if c["change"] is not None:
                     word = {True: " better", False: " worse"}.get(c["better"], "")
                     text += f"<br>{md(c['change'])}{word}"
