@@ -1,11 +1,24 @@
-"""What is in a log (channels, rates, gaps, metadata, damage, spec notes): :func:`describe`
-as a JSON-ready dict, :func:`render_text` as the text ``checkin info`` prints.
+"""What is in a log (channels, rates, gaps, metadata, damage, spec notes, the names and text
+values a template must spell): :func:`describe` as a JSON-ready dict, :func:`render_text` as the
+text ``checkin info`` prints.
 
-With ``decode=True`` every chunk is read and every channel decoded, so ``decoded``/``error``
-say whether all its messages decode and ``damage`` is complete.
+With ``decode=True`` every channel is decoded in one pass over the chunks, then every chunk
+not read by that pass is CRC-checked (and the data section's CRC), so ``decoded``/``error`` say
+whether all its messages decode and ``damage`` is complete. Without it, nothing is decompressed
+or compiled: channels, schemas and their sizes come from the file's structure alone.
+
+From the decoded columns, each channel's ``values`` says what a template has to spell exactly:
+the names a name array holds (``JointState.name``: the joints, in the order first seen) and the
+distinct values of each text field with how often each occurs (the most frequent first, at
+most :data:`TEXT_VALUES`; the rest counted).
+
+Gaps are intervals longer than five typical periods (:mod:`analysis.ingest.timing`: the
+time-weighted median interval, so a topic published by several broadcasters is not a gap per
+cycle).
 """
 from __future__ import annotations
 
+from collections import Counter
 from datetime import UTC, datetime
 from typing import Any
 
@@ -14,44 +27,92 @@ import numpy as np
 from analysis.ingest.decoders import Columns
 from analysis.ingest.errors import IngestError
 from analysis.ingest.log import Log
+from analysis.ingest.timing import GAP_FACTOR, timing
 
-#: a gap is a period longer than this many median periods
-GAP_FACTOR = 5.0
+#: a text field shows at most this many distinct values (with their counts; the rest are counted)
+TEXT_VALUES = 12
+#: a name array shows at most this many distinct names
+NAMES_SHOWN = 64
+#: values longer than this are shortened in the text output
+SHORT = 100
+
+__all__ = ["GAP_FACTOR", "NAMES_SHOWN", "TEXT_VALUES", "describe", "gaps", "render_text", "values_of"]
 
 
 def gaps(times: np.ndarray, factor: float = GAP_FACTOR) -> dict[str, Any]:
-    """Periods longer than ``factor`` x the median period: how many, the longest, where."""
-    if len(times) < 3:
-        return {"count": 0, "longest_s": None, "at_ns": None}
-    d = np.diff(np.sort(times))
-    med = float(np.median(d))
-    if med <= 0:
-        return {"count": 0, "longest_s": None, "at_ns": None}
-    big = np.flatnonzero(d > factor * med)
-    if not len(big):
-        return {"count": 0, "longest_s": None, "at_ns": None}
-    j = int(big[np.argmax(d[big])])
-    return {"count": int(len(big)), "longest_s": float(d[j]) * 1e-9, "at_ns": int(np.sort(times)[j])}
+    """Intervals longer than ``factor`` typical periods: how many, the longest, where, the period."""
+    return timing(times, factor).to_gaps_dict()
+
+
+def _string_rows(col: np.ndarray) -> list[np.ndarray] | None:
+    """Per-message arrays of a column of string sequences (2-D object, or ragged), else None."""
+    if col.dtype != object or not len(col):
+        return None
+    if col.ndim == 2:
+        return list(col) if all(isinstance(x, str) for x in col[0]) else None
+    if col.ndim != 1:
+        return None
+    rows = []
+    for x in col:
+        if not isinstance(x, (list, tuple, np.ndarray)) or not all(isinstance(e, str) for e in x):
+            return None
+        rows.append(np.asarray(x, dtype=object))
+    return rows
+
+
+def _names(rows: list[np.ndarray]) -> dict[str, Any]:
+    """The distinct names of a name array, in first-seen order (each message's list counted once)."""
+    seen: dict[str, None] = {}
+    layouts: set[tuple[str, ...]] = set()
+    for r in rows:
+        key = tuple(r.tolist())
+        if key in layouts:
+            continue
+        layouts.add(key)
+        seen.update(dict.fromkeys(key))
+    names = list(seen)
+    return {"distinct": len(names), "names": names[:NAMES_SHOWN], "layouts": len(layouts)}
+
+
+def _text(col: np.ndarray) -> dict[str, Any]:
+    counts = Counter(col.tolist())
+    return {"distinct": len(counts), "values": [[v, n] for v, n in counts.most_common(TEXT_VALUES)]}
+
+
+def values_of(cols: Columns) -> dict[str, dict[str, Any]]:
+    """The name arrays and text fields of one channel's columns: ``{field: {"kind": "names" |
+    "text", ...}}`` (see the module docstring)."""
+    out: dict[str, dict[str, Any]] = {}
+    for key, col in cols.items():
+        if col.dtype != object or not len(col):
+            continue
+        if col.ndim == 1 and all(isinstance(x, str) for x in col[:64]) and all(isinstance(x, str) for x in col):
+            out[key] = {"kind": "text", **_text(col)}
+        elif (rows := _string_rows(col)) is not None and any(len(r) for r in rows):
+            out[key] = {"kind": "names", **_names(rows)}
+    return out
 
 
 def describe(log: Log, decode: bool = True) -> dict[str, Any]:
-    """The JSON-ready description of one log (every channel decoded in one pass over the chunks)."""
-    if decode:
-        log.check()
+    """The JSON-ready description of one log (see the module docstring)."""
+    topics = list(dict.fromkeys(c.topic for c in log.channels))
     decoded: dict[str, Columns | IngestError] = {}
+    fast: dict[str, bool] = {}
     if decode:
         decodable = []
-        for topic in dict.fromkeys(c.topic for c in log.channels):
+        for topic in topics:
             try:
-                log.decoder(topic)
+                fast[topic] = bool(log.decoder(topic).fast)
                 decodable.append(topic)
             except IngestError as err:
                 decoded[topic] = err
         decoded.update(log.read_each(decodable))
+        log.check()
     want: dict[str, int] = {}
     for c in log.channels:
         want[c.topic] = want.get(c.topic, 0) + c.count
     lossy = {t for d in log.damage if d.kind in ("chunk", "message") for t in d.topics}
+    values: dict[str, dict[str, dict[str, Any]]] = {}
     chans = []
     for c in log.channels:
         entry: dict[str, Any] = {
@@ -60,11 +121,8 @@ def describe(log: Log, decode: bool = True) -> dict[str, Any]:
             "rate_hz": c.rate_hz, "first_ns": c.first_ns, "last_ns": c.last_ns,
             "gaps": gaps(log.channel_log_times(c.id)), "decoded": None, "error": None,
         }
-        try:
-            entry["fast_path"] = bool(log.decoder(c.topic).fast)
-        except IngestError as err:
-            entry["decoded"] = False
-            entry["error"] = str(err)
+        if c.topic in fast:
+            entry["fast_path"] = fast[c.topic]
         got = decoded.get(c.topic)
         if isinstance(got, IngestError):
             entry["decoded"], entry["error"] = False, str(got)
@@ -73,6 +131,9 @@ def describe(log: Log, decode: bool = True) -> dict[str, Any]:
             entry["decoded"] = n == want[c.topic] and c.topic not in lossy
             if not entry["decoded"]:
                 entry["error"] = f"{want[c.topic] - n} of {want[c.topic]} messages of {c.topic} are damaged"
+            if c.topic not in values:
+                values[c.topic] = values_of(got)
+            entry["values"] = values[c.topic]
         chans.append(entry)
     return {
         "path": str(log.path),
@@ -103,9 +164,35 @@ def _table(rows: list[list[str]]) -> str:
     return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in rows)
 
 
-def _short(v: str) -> str:
-    v = v.replace("\n", "\\n")
-    return v if len(v) <= 100 else v[:97] + "..."
+def _short(v: str, limit: int = SHORT) -> str:
+    """One line: control characters escaped, long values shortened."""
+    v = v if v.isprintable() else "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in v)
+    return v if len(v) <= limit else v[:limit - 3] + "..."
+
+
+def _quoted(v: str) -> str:
+    return '"' + _short(v, 60).replace('"', '\\"') + '"'
+
+
+def _value_lines(d: dict[str, Any]) -> list[str]:
+    out: list[str] = []
+    shown: set[str] = set()
+    for c in d["channels"]:
+        if not c.get("values") or c["topic"] in shown:
+            continue
+        shown.add(c["topic"])
+        for key, v in c["values"].items():
+            if v["kind"] == "names":
+                more = f" (+{v['distinct'] - len(v['names'])} more)" if v["distinct"] > len(v["names"]) else ""
+                layouts = f"; {v['layouts']} different lists" if v["layouts"] > 1 else ""
+                out.append(f"  {_short(c['topic'])} {_short(key)}: {v['distinct']} names{layouts}: "
+                           + ", ".join(_short(n, 60) for n in v["names"]) + more)
+            else:
+                rest = v["distinct"] - len(v["values"])
+                more = f" (+{rest} more distinct)" if rest > 0 else ""
+                out.append(f"  {_short(c['topic'])} {_short(key)}: text, {v['distinct']} distinct: "
+                           + ", ".join(f"{_quoted(s)} x{n}" for s, n in v["values"]) + more)
+    return out
 
 
 def render_text(d: dict[str, Any]) -> str:
@@ -117,26 +204,30 @@ def render_text(d: dict[str, Any]) -> str:
         gap = "-" if not g["count"] else f"{g['count']} (max {g['longest_s']:.3g} s)"
         dec = {True: "yes", False: "NO", None: "-"}[c["decoded"]]
         rows.append([
-            c["topic"], c["schema"], c["encoding"], str(c["count"]),
+            _short(c["topic"]), _short(c["schema"]), _short(c["encoding"]), str(c["count"]),
             f"{c['rate_hz']:.1f}" if c["rate_hz"] else "-", _t(c["first_ns"]), _t(c["last_ns"]), gap, dec,
         ])
     out.append(_table(rows))
     for c in d["channels"]:
         if c["error"]:
-            out.append(f"  error: {c['error']}")
+            out.append(f"  error: {_short(c['error'], 400)}")
+    names_and_text = _value_lines(d)
+    if names_and_text:
+        out.append("names and text values (what a template spells exactly):")
+        out.extend(names_and_text)
     with_meta = [c for c in d["channels"] if c["metadata"]]
     if with_meta:
         out.append("channel metadata:")
         for c in with_meta:
-            out.append(f"  {c['topic']} (channel {c['id']}):")
-            out.extend(f"    {k}: {_short(v)}" for k, v in c["metadata"].items())
+            out.append(f"  {_short(c['topic'])} (channel {c['id']}):")
+            out.extend(f"    {_short(k)}: {_short(v)}" for k, v in c["metadata"].items())
     out.append("metadata:" if d["metadata"] else "metadata: none")
     for name, kv in d["metadata"].items():
-        out.append(f"  {name}:")
-        out.extend(f"    {k}: {_short(v)}" for k, v in kv.items())
+        out.append(f"  {_short(name)}:")
+        out.extend(f"    {_short(k)}: {_short(v)}" for k, v in kv.items())
     out.append("attachments:" if d["attachments"] else "attachments: none")
     for a in d["attachments"]:
-        out.append(f"  {a['name']} ({a['media_type']}, {a['size']} bytes, log time {a['log_time_ns']}, "
+        out.append(f"  {_short(a['name'])} ({_short(a['media_type'])}, {a['size']} bytes, log time {a['log_time_ns']}, "
                    f"created {a['create_time_ns']})")
     out.append("spec notes:" if d["spec_notes"] else "spec notes: none")
     for n in d["spec_notes"]:
@@ -145,6 +236,6 @@ def render_text(d: dict[str, Any]) -> str:
     out.append("damage:" if d["damage"] else "damage: none")
     for x in d["damage"]:
         lost = f"; lost {x['count']} messages" if x["count"] else ""
-        topics = f" [{', '.join(x['topics'])}]" if x["topics"] else ""
+        topics = f" [{', '.join(_short(t) for t in x['topics'])}]" if x["topics"] else ""
         out.append(f"  {x['kind']} at byte {x['offset']}{topics}: {x['detail']}{lost}")
     return "\n".join(out)

@@ -158,6 +158,7 @@ class Log:
         self.damage: list[Damage] = list(self._scan.damage)
         self.spec_notes: list[SpecNote] = list(self._scan.spec_notes)
         self._bad_chunks: set[int] = set()
+        self._located: dict[int, set[int]] = {}  # chunk offset -> channels whose messages were found in it
         self._bypassed = 0
         self._build_channels()
         if self.damage:
@@ -370,7 +371,9 @@ class Log:
             return None
         index = ref.index or {}
         try:
-            return buf, ck.locate_all(buf, {c: index[c][0] for c in cids})
+            found_all = ck.locate_all(buf, {c: index[c][0] for c in cids})
+            self._located.setdefault(ref.offset, set()).update(cids)
+            return buf, found_all
         except Malformed as err:
             try:
                 fresh = ck.parse_records(buf)
@@ -384,6 +387,7 @@ class Log:
                 "its messages were found by reading the chunk itself",
             ))
             ref.index = fresh
+            self._located[ref.offset] = set(fresh)
             empty = np.zeros(0, np.int64)
             return buf, {c: ck.locate_messages(buf, fresh[c][0], c) if c in fresh else (empty, empty, empty) for c in cids}
 
@@ -664,6 +668,9 @@ class Log:
     def check(self) -> list[Damage]:
         """Read and CRC-check every chunk (no decoding) and the data section's CRC.
 
+        A chunk already read whole (every channel in it located, e.g. by a :meth:`read_each` of
+        every topic just before) was checked then and is not read again.
+
         Returns:
             The complete ``damage``. A data-section CRC that fails is damage kind
             ``data_crc``, located by the chunks' own CRCs: either the chunks named in the
@@ -672,7 +679,7 @@ class Log:
         found: list[Damage] = []
         with open_file(self.path) as fh:
             for ref in self._scan.chunks:
-                if ref.offset in self._bad_chunks or not ref.index:
+                if ref.offset in self._bad_chunks or not ref.index or set(ref.index) <= self._located.get(ref.offset, set()):
                     continue
                 self._locate(fh, ref, list(ref.index), found)
             crc = self._data_crc_damage(fh)
