@@ -4,7 +4,7 @@
 needs), turns each topic signal's columns into values (:mod:`analysis.checkin.fields`: a leaf,
 a struct as a vector, elements selected by name), aligns them on the clock topic's times (its
 log times, or a stamp field) with :func:`align`, then computes the derived signals (diff,
-norm, versine, column, stack, angle_between) in dependency order. :func:`window_mask` turns a
+norm, versine, column, stack, angle_between, angle_from_first) in dependency order. :func:`window_mask` turns a
 :class:`~analysis.schema.template.WindowSpec` into a boolean mask over the clock.
 
 Alignment rules (vectorized with ``np.searchsorted``):
@@ -270,6 +270,10 @@ def _angle_between(spec: SignalSpec, inputs: list[np.ndarray]) -> np.ndarray:
     """The rotation angle (rad, 0..pi) taking orientation a to b: 2 atan2(|v|, |w|) of a* b
     (accurate near 0, where arccos of the dot product loses digits); q and -q are one rotation."""
     a, b = (_quaternions(spec, n, x) for n, x in zip(spec.inputs, inputs, strict=True))
+    return _rotation_angle(a, b)
+
+
+def _rotation_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ax, ay, az, aw = (a[:, i] for i in range(4))
     bx, by, bz, bw = (b[:, i] for i in range(4))
     # conj(a) * b
@@ -280,6 +284,16 @@ def _angle_between(spec: SignalSpec, inputs: list[np.ndarray]) -> np.ndarray:
     return 2.0 * np.arctan2(np.sqrt(x * x + y * y + z * z), np.abs(w))
 
 
+def _angle_from_first(spec: SignalSpec, inputs: list[np.ndarray]) -> np.ndarray:
+    """The rotation angle (rad, 0..pi) of each orientation from the run's first finite one (NaN
+    throughout when there is none): how far an attitude turned since the start."""
+    q = _quaternions(spec, spec.inputs[0], inputs[0])
+    finite = np.flatnonzero(np.isfinite(q).all(axis=1))
+    if not finite.size:
+        return np.full(len(q), np.nan)
+    return _rotation_angle(np.broadcast_to(q[finite[0]], q.shape), q)
+
+
 #: kind -> fn(spec, input arrays) -> array
 DERIVED: dict[str, Callable[[SignalSpec, list[np.ndarray]], np.ndarray]] = {
     "diff": _diff,
@@ -288,6 +302,7 @@ DERIVED: dict[str, Callable[[SignalSpec, list[np.ndarray]], np.ndarray]] = {
     "column": _column,
     "stack": _stack,
     "angle_between": _angle_between,
+    "angle_from_first": _angle_from_first,
 }
 
 

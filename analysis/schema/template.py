@@ -92,7 +92,8 @@ class SignalSpec:
     ``kind`` is one of ``topic``, ``diff`` (inputs a, b: a - b), ``norm`` (Euclidean norm over
     the last axis), ``versine`` (1 - cos), ``column`` (column ``index`` of a 2-D signal),
     ``stack`` (1-D inputs side by side: (N, k)), ``angle_between`` (the rotation angle between
-    two quaternion signals, x y z w), ``witness`` (a quantity recomputed from the logged
+    two quaternion signals, x y z w), ``angle_from_first`` (the rotation angle of a quaternion signal
+    from its first finite sample in the run), ``witness`` (a quantity recomputed from the logged
     configuration with the robot's model, ``witness`` naming it; inputs: the witness check's
     signals).
 
@@ -324,7 +325,7 @@ _ALIGNMENT = {
 }
 
 #: The source keys of a signal: exactly one per signal (``field`` goes with ``topic``).
-_SOURCES = ("topic", "diff", "norm", "versine", "column", "stack", "angle_between", "witness")
+_SOURCES = ("topic", "diff", "norm", "versine", "column", "stack", "angle_between", "angle_from_first", "witness")
 #: the unit of each recomputed witness quantity a signal can be
 WITNESS_UNITS = {"p_c": "m", "s_min_J": "1", "cond_J": "1", "manipulability": "1", "reach": "m", "ee_position": "m",
                  "ee_quaternion": "", "s_min_G": "1", "cond_G": "1"}
@@ -339,6 +340,7 @@ _SIGNAL = {
     "column": Field(list),
     "stack": Field(list),
     "angle_between": Field(list),
+    "angle_from_first": Field(str),
     "witness": Field(str),
     "names": Field(str, check=printable),
     "select": Field((str, list)),
@@ -541,7 +543,7 @@ def _static_ndim(doc: YamlDoc, name: str, kind: str, inputs: tuple[str, ...],
             raise fail(doc, ("signals", name, "column", 0),
                         f"column of '{inputs[0]}', which is 1-D (a norm or a column); column needs a 2-D signal")
         return 1
-    if kind in ("norm", "angle_between"):
+    if kind in ("norm", "angle_between", "angle_from_first"):
         return 1
     if kind == "witness":
         return None
@@ -564,6 +566,7 @@ _UNIT_RULES: dict[str, Callable[[tuple[SignalSpec, ...]], str]] = {
     "versine": lambda inputs: "1",
     "stack": lambda inputs: inputs[0].unit if len({i.unit for i in inputs}) == 1 else "",
     "angle_between": lambda inputs: "rad",
+    "angle_from_first": lambda inputs: "rad",
     "witness": lambda inputs: "",
 }
 

@@ -377,3 +377,19 @@ def test_through_a_real_mcap_with_arrays_or_one_read(tmp_path: Path) -> None:
         message = str(err.value)
         assert message.startswith(f"{mcap_path}: ") and "/state" in message and "okk" in message
         assert "\n" not in message
+
+
+def test_angle_from_first_is_the_rotation_from_the_first_finite_orientation() -> None:
+    """A yaw sweep about z whose first sample is missing: the angle from the first finite
+    orientation equals |yaw - yaw_1| (the hand-derived case)."""
+    from analysis.checkin.signals import DERIVED
+    from analysis.schema.template import SignalSpec
+
+    yaw = np.linspace(0.2, 2.5, 30)
+    q = np.column_stack([np.zeros(30), np.zeros(30), np.sin(yaw / 2), np.cos(yaw / 2)])
+    q[0] = np.nan
+    q[7] *= -1  # q and -q are one rotation
+    spec = SignalSpec(name="turned", kind="angle_from_first", inputs=("q",))
+    got = DERIVED["angle_from_first"](spec, [q])
+    assert np.isnan(got[0]) and np.allclose(got[1:], np.abs(yaw[1:] - yaw[1]), atol=1e-12)
+    assert np.isnan(DERIVED["angle_from_first"](spec, [np.full((3, 4), np.nan)])).all()
