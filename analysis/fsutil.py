@@ -1,7 +1,9 @@
 """Writing files so that nothing already written is lost.
 
 - :func:`atomic_write_bytes` / :func:`atomic_write_text`: write to a temp file in the same
-  folder, fsync, then ``os.replace``: readers see the old complete file or the new one.
+  folder, fsync, then ``os.replace``: readers see the old complete file or the new one;
+  :func:`atomic_write_checked` runs a check on the temp file first (a file that fails it never
+  replaces anything).
 - :func:`replace_dir`: swap a whole folder in (Linux ``renameat2(RENAME_EXCHANGE)``), so the
   destination is never missing, not even for an instant.
 - :func:`atomic_write_many`: several files, all staged and synced before any is renamed in,
@@ -25,7 +27,7 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 
 from analysis.errors import CheckinError
@@ -101,6 +103,27 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """
     path = Path(path)
     _move_in(_stage_file(path, data), path)
+    return path
+
+
+def atomic_write_checked(path: str | os.PathLike, data: bytes, check: Callable[[Path], None]) -> Path:
+    """Write ``data`` to ``path`` atomically, once ``check(staged)`` accepts the staged temp file.
+
+    The check reads the file exactly as it will be at ``path`` (same folder, same bytes); when it
+    raises, the temp file is removed and its error propagates: ``path`` is left untouched.
+
+    Raises:
+        OutputError: as :func:`atomic_write_bytes`; anything ``check`` raises.
+    """
+    path = Path(path)
+    tmp = _stage_file(path, data)
+    try:
+        check(Path(tmp))
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    _move_in(tmp, path)
     return path
 
 

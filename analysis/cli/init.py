@@ -1,15 +1,21 @@
-"""``checkin init LOG... [--out FILE]``: a starter check-in template written from the logs."""
+"""``checkin init LOG... [--out FILE]``: a starter check-in template written from the logs (a
+folder stands for the MCAP files in it)."""
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from analysis.checkin.starter import write_starter
+from analysis.checkin.starter import StarterError, write_starter
+from analysis.cli.logpaths import log_paths
 
 
 def main(args: argparse.Namespace) -> int:
-    paths = [Path(p) for p in args.logs]
+    paths, problems = log_paths(args.logs)
+    if not paths:
+        raise StarterError(problems[0] if problems else "no log given")
     out = write_starter(paths, Path(args.out), force=args.force, experiment=args.experiment)
-    print(f"wrote {out}: a starter template that loads and runs as written; "
-          f"try `checkin run {out}` and edit it (docs/your_robot.md)")
+    left = f"; {out.left_out} topic(s) left out, listed in it" if out.left_out else ""
+    print(f"wrote {out.path}: a starter template from {out.logs} log(s) with {out.signals} active signal(s){left}; "
+          f"it loads and runs as written: try `checkin run {out.path}` and edit it (docs/your_robot.md); "
+          f"its paths are relative to the project folder {out.root}")
     return 0
