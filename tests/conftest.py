@@ -19,6 +19,8 @@ REPO = Path(__file__).resolve().parent.parent
 #: Real MCAP files written by other projects (libmcap C++, the Go writer): ../shared/testdata
 SHARED_TESTDATA = Path(os.environ.get("BREVE_SHARED_TESTDATA", REPO.parent / "shared" / "testdata"))
 ROSBAG2 = SHARED_TESTDATA / "ros2-rosbag2"
+#: Recordings made by other projects (evo, PlotJuggler, robot_localization, ...), see its README.md
+REAL_RECORDINGS = SHARED_TESTDATA / "real-recordings"
 
 
 @pytest.fixture(scope="session")
@@ -26,6 +28,13 @@ def rosbag2_dir() -> Path:
     if not ROSBAG2.is_dir():
         pytest.skip(f"shared test data not found at {ROSBAG2}")
     return ROSBAG2
+
+
+@pytest.fixture(scope="session")
+def real_recordings() -> Path:
+    if not REAL_RECORDINGS.is_dir():
+        pytest.skip(f"shared test data (real recordings of other projects) not found at {REAL_RECORDINGS}")
+    return REAL_RECORDINGS
 
 
 @pytest.fixture(scope="session")

@@ -219,12 +219,21 @@ def _lengths(col: np.ndarray) -> np.ndarray | None:
     return None
 
 
+def _topic_base(topic: str) -> str:
+    """A signal name's prefix from its topic: the whole topic, or its last two parts when long
+    (``/husky_velocity_controller/odom``: ``husky_velocity_controller_odom`` is 30 characters: kept)."""
+    parts = [p for p in topic.strip("/").split("/") if p]
+    whole = "_".join(parts)
+    return whole if len(whole) <= 30 or len(parts) < 2 else "_".join(parts[-2:]) if len("_".join(parts[-2:])) <= 30 \
+        else parts[-1]
+
+
 class _Topic:
     """The candidates of one topic, built field by field."""
 
     def __init__(self, facts: TopicFacts, cols: Columns, longest_log_ns: int) -> None:
         self.facts, self.cols, self.longest = facts, cols, longest_log_ns
-        self.base = facts.topic.strip("/").replace("/", "_")
+        self.base = _topic_base(facts.topic)
         self.t = cols.get("log_time_ns", np.zeros(0, np.int64))
         self.out: list[Candidate] = []
         self.time_fields: list[str] = []
@@ -244,7 +253,9 @@ class _Topic:
 
     def add(self, role: str, name_parts: tuple[str, ...], spec: dict[str, object], comment: str,
             values: list[str] | None = None, ndim: int = 1) -> None:
-        self.out.append(Candidate(ident(self.base, *name_parts), self.facts.topic, role, spec, comment, values or [], ndim))
+        parts = [q for part in name_parts for q in part.split(".")]
+        short = [q for i, q in enumerate(parts) if i == 0 or q != parts[i - 1]]  # pose.pose.position: pose_position
+        self.out.append(Candidate(ident(self.base, *short), self.facts.topic, role, spec, comment, values or [], ndim))
 
     def constant(self, col: np.ndarray) -> bool:
         v = col[np.isfinite(col)] if _float(col) else col
@@ -350,7 +361,8 @@ def _number_field(top: _Topic, key: str, col: np.ndarray) -> None:
     if not finite.size:
         return
     if top.constant(col):
-        top.add("constant", (key,), top.spec(key, held=False), f"{key}: constant {shown(finite[0].item(), 24)}")
+        v = finite[0].item()
+        top.add("constant", (key,), top.spec(key, held=False), f"{key}: constant {f'{v:.6g}' if isinstance(v, float) else v}")
         return
     if not _float(col):
         distinct = np.unique(finite)

@@ -79,9 +79,9 @@ def choose(found: Survey) -> Choice:
         counted = [c for c in everything if c.role in ("text", "phase")] or [c for c in everything if c.ndim == 1] \
             or everything
         choice.counted = counted[0] if counted else None
-    topics = {c.topic for c in choice.active} or {c.topic for c in choice.chosen} or {f.topic for f in decoded}
-    pool = [found.topics[t] for t in topics]
-    choice.clock = max(pool, key=_clock_key) if pool else None
+    topics = [c.topic for c in choice.active] or [c.topic for c in choice.chosen] or [f.topic for f in decoded]
+    pool = [found.topics[t] for t in dict.fromkeys(topics)]
+    choice.clock = max(pool, key=_clock_key) if pool else None  # a tie: the first, the most relevant
     return choice
 
 

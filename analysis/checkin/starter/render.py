@@ -20,7 +20,7 @@ REDUCERS = ("p99", "median", "max")
 def _rate(f: TopicFacts) -> str:
     if f.timing.period_ns is None:
         return f"{f.count} message{'s' if f.count != 1 else ''}"
-    gaps = f", {f.timing.gaps} gaps" if f.timing.gaps else ""
+    gaps = f", {f.timing.gaps} gap{'s' if f.timing.gaps != 1 else ''}" if f.timing.gaps else ""
     return f"{f.count} messages, every {seconds(f.timing.period_ns * 1e-9):g} s{gaps}"
 
 
@@ -34,7 +34,9 @@ def _spec(c: Candidate) -> dict[str, object]:
 
 def _signals(found: Survey, choice: Choice) -> list[str]:
     chosen = choice.chosen
-    lines = ["signals:", "  # A stamped topic's signal can be placed at its sensor time: add `time: header.stamp` (the stamp named)."]
+    lines = ["signals:"]
+    if any(got.stamps for got in found.candidates.values()):
+        lines.append("  # A stamped topic's signal can be placed at its sensor time: add `time: header.stamp` (the stamp named).")
     for facts in found.decoded():
         got = found.candidates[facts.topic]
         if not got.candidates or (facts.infrastructure and not any(c in chosen for c in got.candidates)):
@@ -88,8 +90,9 @@ def _left_out(found: Survey, choice: Choice) -> list[str]:
 
 
 def _runs(runs: Runs, found: Survey) -> list[str]:
-    lines = ["runs:", f"  path: {scalar(runs.path)}            # relative to the project folder (where .checkin/ is)",
-             f"  glob: {scalar(runs.glob)}"]
+    where = "the logs are outside the project: an absolute path" if Path(runs.path).is_absolute() else \
+        "relative to the project folder (where .checkin/ is)"
+    lines = ["runs:", f"  path: {scalar(runs.path)}            # {where}", f"  glob: {scalar(runs.glob)}"]
     if runs.record is not None:
         shown_keys = ", ".join(shown(k, 32) for k in runs.keys)
         lines.append(f"  metadata: {scalar(runs.record)}   # {comment('keys seen: ' + shown(shown_keys, 200))}")
