@@ -350,7 +350,7 @@ def _field(top: _Topic, key: str, col: np.ndarray) -> None:
             top.add("vector", (key,), top.spec(key, held=False), f"{key}: {col.shape[1]} numbers", ndim=2)
         else:
             top.add("other", (key,), top.spec(key, held=False),
-                    f"{key}: {col.shape[1]} numbers per message; its _0: the first", ndim=2)
+                    f"{key}: {col.shape[1]} number{'s' if col.shape[1] != 1 else ''} per message; its _0: the first", ndim=2)
         return
     if col.ndim == 1 and col.dtype == object and len(col) and all(isinstance(x, str) for x in col.tolist()):
         _text_field(top, key, col)

@@ -24,19 +24,19 @@ alignment:
 signals:
   # A stamped topic's signal can be placed at its sensor time: add `time: header.stamp` (the stamp named).
   # /tf (tf2_msgs/msg/TFMessage; 517 messages, every 0.101 s); stamped: transforms.header.stamp; transforms.header.frame_id: odom; transforms.child_frame_id: base_footprint
-  tf_transforms_transform_translation_x: {topic: /tf, field: transforms.transform.translation.x, unit: m, tolerance_s: 0.501}   # transforms.transform.translation.x: 1 numbers per message; its _0: the first
+  tf_transforms_transform_translation_x: {topic: /tf, field: transforms.transform.translation.x, unit: m, tolerance_s: 0.501}   # transforms.transform.translation.x: 1 number per message; its _0: the first
   tf_transforms_transform_translation_x_0: {column: [tf_transforms_transform_translation_x, 0]}
-  # tf_transforms_transform_translation_y: {topic: /tf, field: transforms.transform.translation.y, unit: m, tolerance_s: 0.501}   # transforms.transform.translation.y: 1 numbers per message; its _0: the first
+  # tf_transforms_transform_translation_y: {topic: /tf, field: transforms.transform.translation.y, unit: m, tolerance_s: 0.501}   # transforms.transform.translation.y: 1 number per message; its _0: the first
   # tf_transforms_transform_translation_y_0: {column: [tf_transforms_transform_translation_y, 0]}
-  # tf_transforms_transform_translation_z: {topic: /tf, field: transforms.transform.translation.z, unit: m, tolerance_s: 0.501}   # transforms.transform.translation.z: 1 numbers per message; its _0: the first
+  # tf_transforms_transform_translation_z: {topic: /tf, field: transforms.transform.translation.z, unit: m, tolerance_s: 0.501}   # transforms.transform.translation.z: 1 number per message; its _0: the first
   # tf_transforms_transform_translation_z_0: {column: [tf_transforms_transform_translation_z, 0]}
-  # tf_transforms_transform_rotation_x: {topic: /tf, field: transforms.transform.rotation.x, tolerance_s: 0.501}   # transforms.transform.rotation.x: 1 numbers per message; its _0: the first
+  # tf_transforms_transform_rotation_x: {topic: /tf, field: transforms.transform.rotation.x, tolerance_s: 0.501}   # transforms.transform.rotation.x: 1 number per message; its _0: the first
   # tf_transforms_transform_rotation_x_0: {column: [tf_transforms_transform_rotation_x, 0]}
-  # tf_transforms_transform_rotation_y: {topic: /tf, field: transforms.transform.rotation.y, tolerance_s: 0.501}   # transforms.transform.rotation.y: 1 numbers per message; its _0: the first
+  # tf_transforms_transform_rotation_y: {topic: /tf, field: transforms.transform.rotation.y, tolerance_s: 0.501}   # transforms.transform.rotation.y: 1 number per message; its _0: the first
   # tf_transforms_transform_rotation_y_0: {column: [tf_transforms_transform_rotation_y, 0]}
-  # tf_transforms_transform_rotation_z: {topic: /tf, field: transforms.transform.rotation.z, tolerance_s: 0.501}   # transforms.transform.rotation.z: 1 numbers per message; its _0: the first
+  # tf_transforms_transform_rotation_z: {topic: /tf, field: transforms.transform.rotation.z, tolerance_s: 0.501}   # transforms.transform.rotation.z: 1 number per message; its _0: the first
   # tf_transforms_transform_rotation_z_0: {column: [tf_transforms_transform_rotation_z, 0]}
-  # tf_transforms_transform_rotation_w: {topic: /tf, field: transforms.transform.rotation.w, tolerance_s: 0.501}   # transforms.transform.rotation.w: 1 numbers per message; its _0: the first
+  # tf_transforms_transform_rotation_w: {topic: /tf, field: transforms.transform.rotation.w, tolerance_s: 0.501}   # transforms.transform.rotation.w: 1 number per message; its _0: the first
   # tf_transforms_transform_rotation_w_0: {column: [tf_transforms_transform_rotation_w, 0]}
 
   # Not in this starter: 1 topic(s). The 48 most relevant topics (not infrastructure,
