@@ -32,25 +32,40 @@ def tool_version() -> str:
 
 
 @functools.cache
-def git_commit(root: str | os.PathLike | None = None) -> str:
-    """The commit of the checkout this tool runs from, ``+dirty`` when the tree has edits.
-
-    Returns ``"unknown"`` outside a git checkout (an installed wheel).
-    """
-    cwd = Path(root) if root else REPO_ROOT
+def _commit_at(folder: Path) -> str | None:
+    """The commit checked out in the git repository holding ``folder`` (``+dirty`` when its
+    tracked files have edits); None outside a repository or without git."""
     try:
-        sha = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, timeout=10
-        )
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=folder, capture_output=True, text=True, timeout=10)
         if sha.returncode != 0:
-            return "unknown"
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=cwd, capture_output=True, text=True, timeout=10,
-        )
+            return None
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=folder, capture_output=True, text=True, timeout=10)
         return sha.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
-        return "unknown"
+        return None
+
+
+def tool_checkout() -> Path | None:
+    """The tool's own git checkout when it runs from one (an editable or source install), else
+    None (an installed wheel: its folder holds no pyproject.toml)."""
+    return REPO_ROOT if (REPO_ROOT / "pyproject.toml").is_file() and (REPO_ROOT / ".git").exists() else None
+
+
+def git_commit(project: str | os.PathLike | None = None) -> str:
+    """The commit a check-in is traceable to: the project folder's git commit (``+dirty`` with
+    edits) when the project is a git repository, which holds the team's templates, configuration
+    and wiki; else the commit of the tool's own checkout when it runs from one; else ``"unknown"``
+    (an installed tool in a project outside git; ``tool_version`` still names the tool).
+
+    Args:
+        project: the project folder (default: the current folder, where the commands run).
+    """
+    folder = Path(project) if project is not None else Path.cwd()
+    found = _commit_at(folder.absolute()) if folder.is_dir() else None
+    if found is None and (checkout := tool_checkout()) is not None:
+        found = _commit_at(checkout)
+    return found or "unknown"
 
 
 def now_iso() -> str:

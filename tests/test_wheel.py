@@ -102,9 +102,23 @@ def test_the_installed_tool_runs_the_demo_and_a_users_logs_in_an_empty_folder(in
     text = text.replace("  demo_campaign: analysis_YAMLs/campaigns/demo.yaml", "")
     text = text.replace("experiment: demo_inspection", "experiment: my_robot")
     (user / "checkin.yaml").write_text(text)
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t", "-c", "commit.gpgsign=false"]
+    subprocess.run(["git", "init", "-q", str(user)], check=True)
+    subprocess.run([*git, "-C", str(user), "add", "checkin.yaml"], check=True)
+    subprocess.run([*git, "-C", str(user), "commit", "-q", "-m", "template"], check=True)
+    sha = subprocess.run(["git", "-C", str(user), "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
     run = _checkin(installed, user, "run", "checkin.yaml", "--jobs", "1")
     assert run.returncode == 0, run.stderr[-3000:]
-    assert list(user.glob("logs/logs_*/my_robot/run/checkin_*/metrics.json"))
+    (manifest,) = user.glob("logs/logs_*/my_robot/run/checkin_*/manifest.json")
+    import json
+
+    m = json.loads(manifest.read_text())
+    assert m["git_commit"] == sha and m["tool_version"]  # the project's commit, not "unknown" (issue 23)
+    # a starter of the user's logs through the installed tool, run as written
+    init = _checkin(installed, user, "init", "runs", "--out", "starter.yaml")
+    assert init.returncode == 0, init.stderr[-3000:]
+    run = _checkin(installed, user, "run", "starter.yaml", "--jobs", "1")
+    assert run.returncode == 0, run.stderr[-3000:]
 
     after = {k: _listing(v) for k, v in watched.items()}
     for name in watched:

@@ -187,7 +187,7 @@ def run_checkin(
             as dest, \
             staged(dest.folder) as paths:
         manifest = _write(paths, dest.checkin_id, template, work, started=started, when=when, cache=cache,
-                          allow_partial=allow_partial)
+                          allow_partial=allow_partial, project=project.root)
     return CheckinResult(dest.folder, manifest, work.runs, work.records, work.hits, notes)
 
 
@@ -266,7 +266,7 @@ def problems(runs: Sequence[RunRecord], records: Sequence[MetricRecord]) -> tupl
 
 
 def _write(paths: CheckinPaths, checkin_id: str, template: Template, work: _Work, *, started: str, when: datetime,
-           cache: Path | None, allow_partial: bool) -> Manifest:
+           cache: Path | None, allow_partial: bool, project: Path) -> Manifest:
     """Every file of the check-in into the staging folder ``paths``; the manifest last."""
     figures = figures_cached(lambda folder: draw_overlays(template, work.results, folder), paths.figures_dir, cache,
                              figures_key(template, work.results, work.keys))
@@ -290,7 +290,7 @@ def _write(paths: CheckinPaths, checkin_id: str, template: Template, work: _Work
         logs=tuple(LogEntry(r.log, r.sha256, r.run, r.variant, r.status) for r in runs),
         figures=tuple(figures), summary_metrics=template.summary, witness_check=template.witnesses is not None,
         date=when.strftime("%Y-%m-%d"), cache=CacheUse(work.hits, work.computed), started=started,
-        finished=now_iso(), tool_version=tool_version(), git_commit=git_commit(),
+        finished=now_iso(), tool_version=tool_version(), git_commit=git_commit(project),
         problems=problems(runs, work.records), partial_accepted=allow_partial, description=template.description,
         metrics=tuple(MetricInfo(m.name, m.description, m.direction) for m in template.metrics.values()))
     write_manifest(paths, manifest)
