@@ -152,6 +152,7 @@ class Log:
         self._scan = scan_file(self.path, self.limits)
         self._cache = ColumnCache(cache_dir) if cache_dir is not None and cache_dir is not False else None
         self._decoders: dict[int, ChannelDecoder | LogError] = {}
+        self._topic_decoders: dict[str, ChannelDecoder | LogError] = {}  # (a topic's first channel's)
         self._by_schema: dict[tuple[int, str], ChannelDecoder | DecoderError] = {}
         self._times: dict[int, np.ndarray] = {}
         self._order: dict[int, tuple[int, int]] = {}
@@ -306,10 +307,13 @@ class Log:
         Raises:
             LogError: unknown topic, or the channel has no decoder (encoding, schema, bound).
         """
-        info = self.channel(topic)
-        dec = self._decoders.get(info.id)
+        dec = self._topic_decoders.get(topic)
         if dec is None:
-            dec = self._decoders[info.id] = self._make_decoder(info, topic)
+            info = self.channel(topic)
+            dec = self._decoders.get(info.id)
+            if dec is None:
+                dec = self._decoders[info.id] = self._make_decoder(info, topic)
+            self._topic_decoders[topic] = dec
         if isinstance(dec, LogError):
             raise dec
         return dec
@@ -409,14 +413,32 @@ class Log:
     def _decode_many(self, wanted: dict[str, list[str] | None]) -> dict[str, Columns | LogError]:
         """Decode several topics in one pass over the chunks (each chunk read once).
 
-        A topic whose columns cannot be built gives its :class:`LogError`; the others decode.
+        Topics whose channels share one fixed-layout decoder and ask for the same fields are fed
+        to one sink, a chunk's messages of all of them at once, and split by topic at the end:
+        a log of thousands of small channels of one type costs one vectorized decode, not one
+        per channel (the rows are the same: a fixed layout has one shape whatever the topic). A
+        topic whose columns cannot be built gives its :class:`LogError`; the others decode.
         """
         topic_of = {cid: t for t in wanted for cid in self.channel_ids(t)}
         totals = dict.fromkeys(wanted, 0)
         for ref, hit in self._wanted_chunks(topic_of):
             for c in hit:
                 totals[topic_of[c]] += len(ref.index[c][0]) if ref.index else 0
-        sinks: dict[str, Sink] = {t: self.decoder(t).sink(totals[t], keys) for t, keys in wanted.items()}
+        group_of: dict[str, tuple[int, tuple[str, ...] | None]] = {}
+        for t, keys in wanted.items():
+            dec = self.decoder(t)
+            if dec.fast:
+                group_of[t] = (id(dec), None if keys is None else tuple(keys))
+        members: dict[tuple[int, tuple[str, ...] | None], list[str]] = {}
+        for t, g in group_of.items():
+            members.setdefault(g, []).append(t)
+        shared = {t: g for t, g in group_of.items() if len(members[g]) > 1}
+        sinks: dict[object, Sink] = {t: self.decoder(t).sink(totals[t], keys) for t, keys in wanted.items() if t not in shared}
+        for g, ts in members.items():
+            if len(ts) > 1:
+                sinks[g] = self.decoder(ts[0]).sink(sum(totals[t] for t in ts), wanted[ts[0]])
+        owner_index = {t: i for g, ts in members.items() if len(ts) > 1 for i, t in enumerate(ts)}
+        owners: dict[object, list[np.ndarray]] = {g: [] for g, ts in members.items() if len(ts) > 1}
         times: dict[str, list[np.ndarray]] = {t: [] for t in wanted}
         rejects: dict[str, _Rejects] = {}
         failed: dict[str, LogError] = {}
@@ -429,28 +451,92 @@ class Log:
                         continue
                     buf, per = located
                     del located  # (the chunk buffer is freed before the next one is read)
+                    batches: dict[object, list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]] = {}
                     for c, (starts, lens, tm) in per.items():
                         t = topic_of[c]
-                        if t in failed:
+                        batches.setdefault(shared.get(t, t), []).append((t, starts, lens, tm))
+                    for key, parts in batches.items():
+                        if isinstance(key, tuple):  # a group of topics sharing one sink
+                            self._feed_shared(ref, buf, key, parts, sinks, owner_index, owners, times, rejects, failed)
                             continue
-                        try:
-                            rej = sinks[t].feed(buf, starts, lens)
-                        except IngestError as err:
-                            failed[t] = LogError(f"{self.path}: channel {t}: {err}")
-                            continue
-                        if rej is not None:
-                            rejects.setdefault(t, _Rejects()).add(ref, tm[rej.index], rej.reason)
-                            tm = np.delete(tm, rej.index)
-                        times[t].append(tm)
+                        for t, starts, lens, tm in parts:
+                            if t in failed:
+                                continue
+                            try:
+                                rej = sinks[t].feed(buf, starts, lens)
+                            except IngestError as err:
+                                failed[t] = LogError(f"{self.path}: channel {t}: {err}")
+                                continue
+                            if rej is not None:
+                                rejects.setdefault(t, _Rejects()).add(ref, tm[rej.index], rej.reason)
+                                tm = np.delete(tm, rej.index)
+                            times[t].append(tm)
                     del buf, per
             finally:
                 found.extend(self._message_damage(rejects, totals))
                 if found:
                     self._record(found)
         result: dict[str, Columns | LogError] = {}
+        split: dict[object, dict[str, Columns | LogError]] = {}
+        for g, ts in members.items():
+            if len(ts) > 1:
+                split[g] = self._split(ts, sinks[g], owners[g], failed)
         for t in wanted:
-            result[t] = failed[t] if t in failed else self._finish(t, sinks[t], times[t])
+            if t in failed:
+                result[t] = failed[t]
+            elif t in shared:
+                got = split[shared[t]][t]
+                result[t] = got if isinstance(got, LogError) else self._columns(t, got, times[t])
+            else:
+                result[t] = self._finish(t, sinks[t], times[t])
         return result
+
+    def _feed_shared(self, ref: ChunkRef, buf: bytes, key: object, parts: list[tuple[str, np.ndarray, np.ndarray, np.ndarray]],
+                     sinks: dict[object, Sink], owner_index: dict[str, int], owners: dict[object, list[np.ndarray]],
+                     times: dict[str, list[np.ndarray]], rejects: dict[str, _Rejects], failed: dict[str, LogError]) -> None:
+        """One chunk's messages of the topics sharing one fixed-layout sink, fed at once."""
+        parts = [p for p in parts if p[0] not in failed]
+        if not parts:
+            return
+        starts = np.concatenate([p[1] for p in parts])
+        lens = np.concatenate([p[2] for p in parts])
+        owner = np.concatenate([np.full(len(p[1]), owner_index[p[0]], np.int64) for p in parts])
+        try:
+            rej = sinks[key].feed(buf, starts, lens)
+        except IngestError as err:
+            for t, *_ in parts:
+                failed[t] = LogError(f"{self.path}: channel {t}: {err}")
+            return
+        keep = np.ones(len(starts), bool)
+        if rej is not None:
+            keep[rej.index] = False
+        at = 0
+        for t, s, _, tm in parts:
+            mine = keep[at:at + len(s)]
+            at += len(s)
+            if not mine.all():
+                rejects.setdefault(t, _Rejects()).add(ref, tm[~mine], rej.reason if rej is not None else "")
+                tm = tm[mine]
+            times[t].append(tm)
+        owners[key].append(owner[keep])
+
+    def _split(self, topics: list[str], sink: Sink, owners: list[np.ndarray], failed: dict[str, LogError]) -> dict[str, Columns | LogError]:
+        """The columns of one shared sink, split back into its topics (rows in feed order)."""
+        try:
+            cols = sink.finish()
+        except IngestError as err:
+            return {t: LogError(f"{self.path}: channel {t}: {err}") for t in topics}
+        owner = np.concatenate(owners) if owners else np.zeros(0, np.int64)
+        order = np.argsort(owner, kind="stable") if len(owner) > 1 and (np.diff(owner) < 0).any() else None
+        edges = np.searchsorted(owner if order is None else owner[order], np.arange(len(topics) + 1))
+        out: dict[str, Columns | LogError] = {}
+        for i, t in enumerate(topics):
+            if t in failed:
+                continue
+            a, b = int(edges[i]), int(edges[i + 1])
+            rows = slice(a, b) if order is None else order[a:b]
+            out[t] = {k: v[rows] for k, v in cols.items()}
+        return out
 
     def _finish(self, topic: str, sink: Sink, times: list[np.ndarray]) -> Columns | LogError:
         try:
@@ -460,6 +546,9 @@ class Log:
             return LogError(msg if msg.startswith(str(self.path)) else f"{self.path}: channel {topic}: {msg}")
         except (ValueError, TypeError, OverflowError) as err:  # values numpy cannot hold as columns
             return LogError(f"{self.path}: channel {topic}: its values do not form columns ({err})")
+        return self._columns(topic, cols, times)
+
+    def _columns(self, topic: str, cols: Columns, times: list[np.ndarray]) -> Columns:
         tt = np.concatenate(times) if times else np.zeros(0, np.int64)
         out = {"log_time_ns": tt.astype(np.int64, copy=False)}
         out.update(cols)
