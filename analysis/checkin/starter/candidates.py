@@ -239,6 +239,7 @@ class _Topic:
         self.time_fields: list[str] = []
         self.stamps: set[str] = set()
         self.names: dict[str, list[str]] = {}
+        self.more = 0  # candidates past PER_TOPIC, counted, not built
         self.skipped: Counter[str] = Counter()
 
     def spec(self, key: str, *, held: bool, **extra: object) -> dict[str, object]:
@@ -253,6 +254,9 @@ class _Topic:
 
     def add(self, role: str, name_parts: tuple[str, ...], spec: dict[str, object], comment: str,
             values: list[str] | None = None, ndim: int = 1) -> None:
+        if len(self.out) >= PER_TOPIC:
+            self.more += 1
+            return
         parts = [q for part in name_parts for q in part.split(".")]
         short = [q for i, q in enumerate(parts) if i == 0 or q != parts[i - 1]]  # pose.pose.position: pose_position
         self.out.append(Candidate(ident(self.base, *short), self.facts.topic, role, spec, comment, values or [], ndim))
@@ -274,8 +278,7 @@ def candidates(facts: TopicFacts, cols: Columns, longest_log_ns: int = 0) -> Top
     for key in keys:
         if key not in used:
             _field(top, key, cols[key])
-    return TopicCandidates(top.out[:PER_TOPIC], sorted(top.stamps), top.time_fields, max(0, len(top.out) - PER_TOPIC),
-                           top.names)
+    return TopicCandidates(top.out, sorted(top.stamps), top.time_fields, top.more, top.names)
 
 
 def _by_name(top: _Topic, keys: list[str], used: set[str]) -> None:
@@ -299,7 +302,10 @@ def _by_name(top: _Topic, keys: list[str], used: set[str]) -> None:
                 continue
             used.add(key)
             held = top.cols[key].dtype == bool
-            for j in joints:
+            for i, j in enumerate(joints):
+                if len(top.out) >= PER_TOPIC:  # counted, not built (a name array may hold thousands)
+                    top.more += len(joints) - i
+                    break
                 top.add("joint", (key, j), top.spec(key, held=held, names=names_key, select=j),
                         f"{key} of {shown(j)}, by name")
 
