@@ -36,7 +36,7 @@ NAMES_SHOWN = 64
 #: values longer than this are shortened in the text output
 SHORT = 100
 
-__all__ = ["GAP_FACTOR", "NAMES_SHOWN", "TEXT_VALUES", "describe", "gaps", "render_text", "values_of"]
+__all__ = ["GAP_FACTOR", "NAMES_SHOWN", "TEXT_VALUES", "describe", "gaps", "render_text", "string_rows", "values_of"]
 
 
 def gaps(times: np.ndarray, factor: float = GAP_FACTOR) -> dict[str, Any]:
@@ -44,33 +44,26 @@ def gaps(times: np.ndarray, factor: float = GAP_FACTOR) -> dict[str, Any]:
     return timing(times, factor).to_gaps_dict()
 
 
-def _string_rows(col: np.ndarray) -> list[np.ndarray] | None:
-    """Per-message arrays of a column of string sequences (2-D object, or ragged), else None."""
+def string_rows(col: np.ndarray) -> list[tuple[str, ...]] | None:
+    """Per-message names of a column of string sequences (2-D object, or ragged), else None."""
     if col.dtype != object or not len(col):
         return None
     if col.ndim == 2:
-        return list(col) if all(isinstance(x, str) for x in col[0]) else None
+        return [tuple(r) for r in col.tolist()] if all(isinstance(x, str) for x in col[0]) else None
     if col.ndim != 1:
         return None
     rows = []
-    for x in col:
+    for x in col.tolist():
         if not isinstance(x, (list, tuple, np.ndarray)) or not all(isinstance(e, str) for e in x):
             return None
-        rows.append(np.asarray(x, dtype=object))
+        rows.append(tuple(x))
     return rows
 
 
-def _names(rows: list[np.ndarray]) -> dict[str, Any]:
+def _names(rows: list[tuple[str, ...]]) -> dict[str, Any]:
     """The distinct names of a name array, in first-seen order (each message's list counted once)."""
-    seen: dict[str, None] = {}
-    layouts: set[tuple[str, ...]] = set()
-    for r in rows:
-        key = tuple(r.tolist())
-        if key in layouts:
-            continue
-        layouts.add(key)
-        seen.update(dict.fromkeys(key))
-    names = list(seen)
+    layouts = list(dict.fromkeys(rows))
+    names = list(dict.fromkeys(n for layout in layouts for n in layout))
     return {"distinct": len(names), "names": names[:NAMES_SHOWN], "layouts": len(layouts)}
 
 
@@ -88,7 +81,7 @@ def values_of(cols: Columns) -> dict[str, dict[str, Any]]:
             continue
         if col.ndim == 1 and all(isinstance(x, str) for x in col[:64]) and all(isinstance(x, str) for x in col):
             out[key] = {"kind": "text", **_text(col)}
-        elif (rows := _string_rows(col)) is not None and any(len(r) for r in rows):
+        elif (rows := string_rows(col)) is not None and any(rows):
             out[key] = {"kind": "names", **_names(rows)}
     return out
 

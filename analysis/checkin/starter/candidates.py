@@ -29,6 +29,7 @@ import numpy as np
 
 from analysis.checkin.starter.facts import TopicFacts, default_tolerance_s
 from analysis.checkin.starter.text import ident, shown
+from analysis.ingest.info import string_rows
 
 Columns = dict[str, np.ndarray]
 
@@ -189,19 +190,6 @@ def _stamp_prefixes(keys: list[str]) -> set[str]:
     return {p for p, leaves in by.items() if p and any(pair == leaves for pair in _STAMP_PAIRS)}
 
 
-def _string_rows(col: np.ndarray) -> list[tuple[str, ...]] | None:
-    if col.dtype != object or not len(col):
-        return None
-    if col.ndim == 2:
-        return [tuple(r) for r in col.tolist()] if all(isinstance(x, str) for x in col[0]) else None
-    rows = []
-    for x in col.tolist():
-        if not isinstance(x, (list, tuple, np.ndarray)) or not all(isinstance(e, str) for e in x):
-            return None
-        rows.append(tuple(x))
-    return rows
-
-
 def _lengths(col: np.ndarray) -> np.ndarray | None:
     """Per-message lengths of a numeric sequence column (2-D numeric or ragged), else None."""
     if col.ndim == 2 and _number(col):
@@ -284,7 +272,7 @@ def candidates(facts: TopicFacts, cols: Columns, longest_log_ns: int = 0) -> Top
 def _by_name(top: _Topic, keys: list[str], used: set[str]) -> None:
     """Sequences indexed by a name array of the same message (JointState), element by element."""
     for names_key in keys:
-        rows = _string_rows(top.cols[names_key])
+        rows = string_rows(top.cols[names_key])
         if rows is None or not any(rows):
             continue
         used.add(names_key)
