@@ -41,6 +41,9 @@ __all__ = ["GAP_FACTOR", "NAMES_SHOWN", "TEXT_VALUES", "describe", "gaps", "rend
 
 def gaps(times: np.ndarray, factor: float = GAP_FACTOR) -> dict[str, Any]:
     """Intervals longer than ``factor`` typical periods: how many, the longest, where, the period."""
+    if len(times) < 3:  # (no interval to judge: a file of many one-message channels costs no numpy each)
+        period = float(times[1] - times[0]) * 1e-9 if len(times) == 2 and times[1] > times[0] else None
+        return {"count": 0, "longest_s": None, "at_ns": None, "period_s": period}
     return timing(times, factor).to_gaps_dict()
 
 
@@ -77,7 +80,7 @@ def values_of(cols: Columns) -> dict[str, dict[str, Any]]:
     "text", ...}}`` (see the module docstring)."""
     out: dict[str, dict[str, Any]] = {}
     for key, col in cols.items():
-        if col.dtype != object or not len(col):
+        if col.dtype != object or not len(col):  # (numbers: nothing to spell)
             continue
         if col.ndim == 1 and all(isinstance(x, str) for x in col[:64]) and all(isinstance(x, str) for x in col):
             out[key] = {"kind": "text", **_text(col)}
