@@ -23,11 +23,13 @@ ALLOWED: dict[str, set[str]] = {
     "contract": {"base", "inference"},
     "adjudication": {"base", "schema", "contract", "inference"},
     "checkin": {"base", "ingest", "robot", "plots", "schema", "contract", "inference"},
-    "report": {"base", "plots", "schema", "contract", "inference", "adjudication"},
+    "views": {"base", "plots", "schema", "contract", "inference"},
+    "report": {"base", "plots", "schema", "contract", "inference", "adjudication", "views"},
+    "publish": {"base", "plots", "schema", "contract", "inference", "views"},
     "history": {"base", "plots", "schema", "contract", "inference"},
     "demo": {"base", "robot"},
-    "cli": {"base", "ingest", "robot", "plots", "schema", "contract", "inference", "adjudication", "checkin", "report",
-            "history", "demo"},
+    "cli": {"base", "ingest", "robot", "plots", "schema", "contract", "inference", "adjudication", "views", "checkin",
+            "report", "publish", "history", "demo"},
     "facade": {"base", "ingest"},  # analysis/__init__.py: open_log for users, nothing inside uses it
 }
 

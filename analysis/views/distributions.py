@@ -18,6 +18,7 @@ from analysis.contract.folder import Checkin
 from analysis.contract.records import MetricRecord, Verdict
 from analysis.plots.distribution import Curve, DistributionFigure, Mark, Panel, pooled
 from analysis.plots.overlay import Style, assign_styles
+from analysis.plots.text import short_name
 
 #: reducers whose value is a point of the ECDF: the level it sits at
 _LEVELS = {"median": 0.5, "min": 0.0, "max": 1.0}
@@ -26,6 +27,8 @@ _FRACTIONS = {"frac_below": "below", "frac_above": "above"}
 #: reducers whose value (and bound) is in the signal's unit, without a level
 _IN_UNIT = {"mean", "rms", "max_abs"}
 GATE_COLOUR = "#C00000"
+#: Characters of a claim id in a distribution figure's title (the caption prints it whole).
+CLAIM_IN_TITLE = 48
 FLOOR_COLOUR = "#555555"
 LEVEL_COLOUR = "#999999"
 
@@ -43,13 +46,19 @@ def drawable(reducer: str) -> bool:
     return level_of(reducer) is not None or reducer in _FRACTIONS or reducer in _IN_UNIT
 
 
+def in_signal_unit(reducer: str) -> bool:
+    """A metric whose value (and a gate's bound on it) is a value of its signal: a line on the
+    signal's overlay (a percentile, an extreme, a mean), not a fraction or a duration."""
+    return level_of(reducer) is not None or reducer in _IN_UNIT
+
+
 @dataclass(frozen=True)
 class _Metric:
     name: str
     record: MetricRecord
 
 
-def _styles(checkin: Checkin) -> dict[str, Style]:
+def styles(checkin: Checkin) -> dict[str, Style]:
     """The check-in's figure styles (the same colours as its overlays)."""
     reference = next((dict(r.regime) for r in checkin.runs if r.variant == checkin.incumbent), None)
     dashed = {r.variant for r in checkin.runs if reference is not None and dict(r.regime) != reference}
@@ -115,7 +124,7 @@ def distribution_figure(checkin: Checkin, verdict: Verdict, labels: Mapping[str,
     Args:
         labels: variant -> how the report prints it (shortened names).
     """
-    styles = _styles(checkin)
+    palette = styles(checkin)
     runs = {verdict.candidate: list(verdict.candidate_runs), verdict.incumbent: list(verdict.incumbent_runs)}
     panels = []
     for (signal, window), metrics in _groups(checkin, verdict).items():
@@ -123,21 +132,23 @@ def distribution_figure(checkin: Checkin, verdict: Verdict, labels: Mapping[str,
         unit = ""
         for variant in (verdict.incumbent, verdict.candidate):
             sketches = checkin.distribution(variant, signal, window, runs[variant])
-            if not sketches or variant not in styles:
+            if not sketches or variant not in palette:
                 continue
             unit = sketches[0].unit
             x, f, lo, hi = pooled(checkin.levels, [(d.quantiles, d.n) for d in sketches])
-            st = styles[variant]
+            st = palette[variant]
             curves.append(Curve(labels.get(variant, variant), st.colour, st.linestyle, max(1.4, st.linewidth * 0.8),
                                 x, f, lo, hi, len(sketches), sum(d.n for d in sketches)))
         if not curves:
             continue
         names = ", ".join(m.name for m in metrics)
         panels.append(Panel(title=f"{signal} in {window} ({names})", xlabel=f"{signal} [{unit}]" if unit else signal,
-                            curves=tuple(curves), marks=tuple(_marks(checkin, verdict, metrics, styles, runs))))
+                            curves=tuple(curves), marks=tuple(_marks(checkin, verdict, metrics, palette, runs))))
     if not panels:
         return None
-    return DistributionFigure(title=f"{verdict.claim_id}: distributions of the claimed metrics' signals", panels=tuple(panels))
+    # the claim id shortened (start and end kept) so the phrase after it always prints whole
+    return DistributionFigure(title=f"{short_name(verdict.claim_id, CLAIM_IN_TITLE)}: distributions of the claimed "
+                                    "metrics' signals", panels=tuple(panels))
 
 
 def zooms(checkin: Checkin, verdict: Verdict) -> list[str]:
