@@ -19,6 +19,8 @@ REPO = Path(__file__).resolve().parent.parent
 #: Real MCAP files written by other projects (libmcap C++, the Go writer): ../shared/testdata
 SHARED_TESTDATA = Path(os.environ.get("BREVE_SHARED_TESTDATA", REPO.parent / "shared" / "testdata"))
 ROSBAG2 = SHARED_TESTDATA / "ros2-rosbag2"
+#: Recordings made by other projects (evo, PlotJuggler, robot_localization, ...), see its README.md
+REAL_RECORDINGS = SHARED_TESTDATA / "real-recordings"
 
 
 @pytest.fixture(scope="session")
@@ -29,6 +31,13 @@ def rosbag2_dir() -> Path:
 
 
 @pytest.fixture(scope="session")
+def real_recordings() -> Path:
+    if not REAL_RECORDINGS.is_dir():
+        pytest.skip(f"shared test data (real recordings of other projects) not found at {REAL_RECORDINGS}")
+    return REAL_RECORDINGS
+
+
+@pytest.fixture(scope="session")
 def rosbag2_mcaps(rosbag2_dir: Path) -> list[Path]:
     return sorted(rosbag2_dir.rglob("*.mcap"))
 
@@ -36,7 +45,7 @@ def rosbag2_mcaps(rosbag2_dir: Path) -> list[Path]:
 @pytest.fixture(scope="session")
 def pickplace_logs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The pick-and-place example's campaign (a fixed-base arm logged with standard ROS 2
-    messages), simulated once per test session: every variant, two seeds."""
+    messages), simulated once per test session: every variant, three seeds."""
     from analysis.demo.pickplace import simulate_campaign
 
     out = tmp_path_factory.mktemp("pickplace") / "logs"

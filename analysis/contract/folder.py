@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from analysis.contract.headline import Headline, headline
+from analysis.contract.headline import Headline, change, headline
 from analysis.contract.layout import CheckinPaths, ledger_dir, report_dir, slot_of
 from analysis.contract.records import (
     QUANTILE_LEVELS,
@@ -32,6 +32,7 @@ from analysis.contract.records import (
     RunRecord,
     Verdict,
 )
+from analysis.inference import Interval
 from analysis.provenance import sha256_file
 
 #: Names accepted as file-name parts (figures, experiments): no separators, no ``..``.
@@ -53,6 +54,7 @@ class Figure:
     headline: bool = False
     zoom_of: str | None = None
     window: str | None = None
+    data: Path | None = None   # the page's data (:mod:`analysis.contract.traces`); None: none written
 
 
 # --- documents -----------------------------------------------------------------------
@@ -274,6 +276,12 @@ class Checkin:
         """The headline value, None when no run has a usable one."""
         return self.headline(variant, metric, runs).value
 
+    def change(self, variant: str, metric: str, reference: str | None = None) -> Interval | None:
+        """The interval of ``variant``'s headline value minus ``reference``'s (default the
+        incumbent's): :func:`analysis.contract.headline.change`, paired by seed when it can be."""
+        ref = self.headline(reference or self.incumbent, metric)
+        return change(self.headline(variant, metric), ref, {r.run: r.seed for r in self.runs})
+
 
 
 #: gate operator -> the direction a gate says is safer
@@ -313,8 +321,9 @@ def _figures(root: Path, manifest: Manifest, mpath: Path, verify: bool) -> tuple
     for i, fig in enumerate(manifest.figures):
         if not SAFE_NAME_RE.match(fig.name) or ".." in fig.name:
             raise ContractError(f"{mpath}: figures[{i}]: name '{fig.name}' is not a plain file name")
-        files: dict[str, Path | None] = {"png": None}
-        for kind, rel, want in (("png", fig.png, fig.sha256_png), ("pdf", fig.pdf, fig.sha256_pdf)):
+        files: dict[str, Path | None] = {"png": None, "data": None}
+        for kind, rel, want in (("png", fig.png, fig.sha256_png), ("pdf", fig.pdf, fig.sha256_pdf),
+                                ("data", fig.data, fig.sha256_data)):
             if rel is None:
                 continue
             p = resolve_in(root, rel, mpath, f"figures[{i}].{kind}")
@@ -328,7 +337,8 @@ def _figures(root: Path, manifest: Manifest, mpath: Path, verify: bool) -> tuple
         pdf = files["pdf"]
         assert pdf is not None
         out.append(Figure(fig.name, fig.title, fig.description, files["png"], pdf, fig.sha256_png, fig.sha256_pdf,
-                          signal=fig.signal, headline=fig.headline, zoom_of=fig.zoom_of, window=fig.window))
+                          signal=fig.signal, headline=fig.headline, zoom_of=fig.zoom_of, window=fig.window,
+                          data=files["data"]))
     return tuple(out)
 
 

@@ -132,7 +132,7 @@ def test_valid_template_round_trip(tmp_path: Path) -> None:
         id="low_onset_beats_incumbent", candidate="low_onset", incumbent="incumbent", regime={"targeting": "on"},
         improves=(Improve("pe_p99", "lower"),),
         gates=(Gate("s_min_J_frac_below", "<=", 0.05, None), Gate("z_b_p99", "<=", None, 1.5)),
-        evidence=Evidence(min_samples=500, confidence=0.95, bootstrap=2000), description="",
+        evidence=Evidence(min_samples=500, confidence=0.95, min_runs=3), description="",
         line=_line(BASE, "- id: low_onset"),
     ),)
     assert t.claims_file is None
@@ -190,7 +190,7 @@ CASES = {
                         "description, runs, alignment, signals, windows, metrics, witnesses, figures, outputs, claims, claims_file"),
     "unknown_nested_key": ("q: {topic: /breve/state, field: q, unit: rad}", "q: {topic: /breve/state, field: q, unti: rad}",
                            None, "signals.q.unti: unknown key 'unti' (did you mean 'unit'?); valid keys: topic, field, "
-                           "diff, norm, versine, column, stack, angle_between, witness, names, select, time, unit, description, align, tolerance_s"),
+                           "diff, norm, versine, column, stack, angle_between, angle_from_first, witness, names, select, time, unit, description, align, tolerance_s"),
     "wrong_type": ("tolerance_s: 0.015", "tolerance_s: fast", None,
                    "alignment.tolerance_s: expected a number, got 'fast' (a string)"),
     "bad_choice": ("clock: /breve/state", "clock: /breve/state\n  method: lineer", "method: lineer",
@@ -205,9 +205,9 @@ CASES = {
     "cycle": ("p_c_err: {diff: [p_c, p_c_ref]}", "p_c_err: {diff: [p_c, loop]}\n  loop: {norm: p_c_err_norm}",
               "p_c_err: {diff", "signals.p_c_err: signals form a cycle: p_c_err -> loop -> p_c_err_norm -> p_c_err"),
     "no_source": ("z_b: {versine: pointing_angle}", "z_b: {unit: '1'}", None,
-                  "signals.z_b: needs exactly one source (topic, diff, norm, versine, column, stack, angle_between, witness); has none"),
+                  "signals.z_b: needs exactly one source (topic, diff, norm, versine, column, stack, angle_between, angle_from_first, witness); has none"),
     "two_sources": ("z_b: {versine: pointing_angle}", "z_b: {versine: pointing_angle, norm: p_c_err}", None,
-                    "signals.z_b: needs exactly one source (topic, diff, norm, versine, column, stack, angle_between, witness); has norm, versine"),
+                    "signals.z_b: needs exactly one source (topic, diff, norm, versine, column, stack, angle_between, angle_from_first, witness); has norm, versine"),
     "topic_without_field": ("p_c: {topic: /breve/com, field: p_c, unit: m}", "p_c: {topic: /breve/com, unit: m}", None,
                             "signals.p_c: missing required key 'field' (the logged field of the topic; dotted for nested)"),
     "align_on_derived": ("z_b: {versine: pointing_angle}", "z_b: {versine: pointing_angle, align: nearest}", None,
