@@ -1,6 +1,7 @@
 """Campaign loading: the demo's variants, dotted-key overrides and the errors on bad input."""
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -12,7 +13,7 @@ from analysis.demo.config import CampaignError, flatten, load_campaign, unflatte
 
 DEMO_TEXT = DEFAULT_CAMPAIGN.read_text()
 #: the demo's base config with two variants and two seeds
-GOOD = (DEMO_TEXT[:DEMO_TEXT.index("variants:")].replace("seeds: 1", "seeds: 2")
+GOOD = (re.sub(r"(?m)^seeds: \d+$", "seeds: 2", DEMO_TEXT[:DEMO_TEXT.index("variants:")])
         + "variants:\n  incumbent: {}\n  low_onset: {controller.base.gamma_regularization.floor: 0.02}\n")
 
 

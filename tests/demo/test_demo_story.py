@@ -82,7 +82,7 @@ def test_the_campaign_flies_five_seeds_of_every_variant_on_shared_seed_values(sh
     camp = load_campaign(DEFAULT_CAMPAIGN)
     assert camp.seeds >= 5
     assert set(shipped) == set(camp.variants)
-    assert all(sorted(by_seed) == list(range(camp.first_seed, camp.first_seed + camp.seeds)) for by_seed in shipped.values())
+    assert all(sorted(by_seed) == list(range(camp.seeds)) for by_seed in shipped.values())
 
 
 # --- targeting ON: incumbent -> low onset ---------------------------------------------------
