@@ -162,7 +162,8 @@ outputs:
   summary: [pe_p99, pe_median, s_min_J_min, s_min_J_frac_below, s_min_G_min, reach_p99, coverage, z_b_p99]
 
 claims:
-  # The reference case (DESIGN.md): a lower Gamma onset floor looks like a tracking win.
+  # The reference case (DESIGN.md): a lower Gamma onset floor looks like a tracking win, and is one
+  # only by flying the arm into the reach singularity (docs/demo_mission.md says why).
   - id: low_onset_beats_incumbent
     description: "Lowering the Gamma onset floor 0.05 -> 0.020 improves EE tracking with camera targeting ON"
     candidate: low_onset
@@ -170,21 +171,26 @@ claims:
     regime: {targeting: "on"}
     improves:
       - {metric: pe_median, direction: lower}
+      - {metric: pe_p99, direction: lower}
     gates:
       - {metric: s_min_J_frac_below, op: "<=", value: 0.05}     # at most 5 % of the window below the 0.025 safety floor
       - {metric: s_min_J_min, op: ">=", value: 0.0025}          # never closer than a tenth of the safety floor
+      - {metric: s_min_G_min, op: ">=", value: 0.0025}          # the same for the Gamma map
       - {metric: coverage, op: ">=", value: 0.99}
-      - {metric: reach_p99, op: "<=", value: 0.45}              # 90 % of the arm's 0.5 m reach
+      - {metric: reach_p99, op: "<=", value: 0.35}              # 1 cm inside the 0.36 m the camera reaches straight-armed, wrist at its limit
       - {metric: z_b_p99, op: "<=", relative: 1.5}              # base attitude error at most 1.5x the incumbent's
     evidence: {min_samples: 500}
-  # The same change argued for targeting ON from targeting-OFF runs: never judged on a proxy.
+  # The same change argued for targeting ON from targeting-OFF runs: never judged on a proxy. On the
+  # OFF runs it would pass (the proxy evidence beside the verdict): there the low onset tracks better
+  # and is the better conditioned one, which is exactly what the ON runs contradict.
   - id: low_onset_on_off_proxy
-    description: "The low onset is safe for targeting ON because it is safe with targeting OFF"
+    description: "The low onset is safe for targeting ON because with targeting OFF it tracks better and is better conditioned"
     candidate: low_onset_off
     incumbent: incumbent_off
     regime: {targeting: "on"}
     improves:
       - {metric: pe_median, direction: lower}
+      - {metric: s_min_J_frac_below, direction: lower}
     gates:
       - {metric: s_min_J_frac_below, op: "<=", value: 0.05}
       - {metric: s_min_J_min, op: ">=", value: 0.0025}
@@ -197,7 +203,7 @@ claims:
     regime: {targeting: "off"}
     improves:
       - {metric: pe_median, direction: lower}
-      - {metric: p_c_err_p99, direction: lower}
+      - {metric: pe_p99, direction: lower}
     gates:
       - {metric: s_min_J_frac_below, op: "<=", value: 0.05}
       - {metric: s_min_J_min, op: ">=", value: 0.0025}
