@@ -1,12 +1,14 @@
-"""Sweep the demo mission's geometry and weights: where does the low onset collapse alone?
+"""Sweep the demo mission's geometry and weights: does it still tell the damping-onset story?
 
-For every combination of the given overrides, fly `incumbent` and `low_onset` (targeting on;
-add --off for the targeting-off pair) and print the operational-window numbers the demo
-must show: pe_p99/pe_median, s_min_J min, fraction below 0.025, reach p99, coverage, z_b p99.
-Plain numpy on the simulator's arrays. Findings are written up in docs/demo_mission.md.
+For every combination of the given overrides, fly the four regime variants (incumbent,
+low_onset, incumbent_off, low_onset_off) on the chosen seeds and print, per seed, the
+operational-window numbers and issue 22's targets (docs/demo_mission.md, "The numbers it
+produces"): tracking >= 25 % better, both witnesses collapsing >= 1000x, >= 80 % of the window
+below the 0.025 floor, reach +4 cm, coverage below 0.99, z_b doubled; off, the incumbent >= 30 %
+below the floor, the low onset <= 10 %, tracking no worse. Plain numpy on the simulator's arrays.
 
-    .venv/bin/python bench/sweep_demo.py mission.ee_offset='[[1.18,0,0],[1.2,0,0]]' \
-        controller.ee.position.gain='[1,2]' --jobs 2
+    .venv/bin/python bench/sweep_demo.py mission.target='[[0.915,-0.25,-0.305],[1.031,-0.25,-0.499]]' \
+        controller.ee.position.gain='[1.0,1.5]' --seeds 3 --first-seed 10 --rate 25 --jobs 2
 """
 from __future__ import annotations
 
@@ -25,6 +27,7 @@ from analysis.demo.config import load_campaign  # noqa: E402
 from analysis.demo.simulate import simulate_runs  # noqa: E402
 
 SAFETY_FLOOR = 0.025
+REGIMES = ("incumbent", "low_onset", "incumbent_off", "low_onset_off")
 
 
 def metrics(arrays: dict[str, np.ndarray]) -> dict[str, float]:
@@ -32,50 +35,67 @@ def metrics(arrays: dict[str, np.ndarray]) -> dict[str, float]:
     pe = np.linalg.norm(arrays["ee_position"] - arrays["ee_position_ref"], axis=1)[op]
     sj = arrays["s_min_j"][op]
     return {"pe_p99": float(np.percentile(pe, 99)), "pe_median": float(np.median(pe)),
-            "s_min_J_min": float(sj.min()), "frac_below": float(np.mean(sj < SAFETY_FLOOR)),
+            "s_min_J_min": float(sj.min()), "s_min_G_min": float(arrays["s_min_g"][op].min()),
+            "frac_below": float(np.mean(sj < SAFETY_FLOOR)),
             "reach_p99": float(np.percentile(arrays["reach"][op], 99)),
             "coverage": float(arrays["target_in_fov"][op].mean()),
             "z_b_p99": float(np.percentile(arrays["z_b"][op], 99))}
 
 
-def batch(jobs: list[tuple[str, dict, dict, float | None, int]]) -> list[tuple[str, dict, dict]]:
+def targets(m: dict[str, dict[str, float]]) -> dict[str, tuple[float, bool]]:
+    """Issue 22's targets on one seed's four regime runs: name -> (value, met)."""
+    inc, low, inc_off, low_off = (m[v] for v in REGIMES)
+    tiny = 1e-300
+    checks = {
+        "pe_p99 gain": (1 - low["pe_p99"] / inc["pe_p99"], lambda x: x >= 0.25),
+        "pe_median gain": (1 - low["pe_median"] / inc["pe_median"], lambda x: x >= 0.25),
+        "s_min_J x": (inc["s_min_J_min"] / max(low["s_min_J_min"], tiny), lambda x: x >= 1000),
+        "s_min_G x": (inc["s_min_G_min"] / max(low["s_min_G_min"], tiny), lambda x: x >= 1000),
+        "below floor": (low["frac_below"], lambda x: x >= 0.8),
+        "reach +m": (low["reach_p99"] - inc["reach_p99"], lambda x: x >= 0.04),
+        "coverage": (low["coverage"], lambda x: x < 0.99),
+        "z_b x": (low["z_b_p99"] / max(inc["z_b_p99"], tiny), lambda x: x >= 2),
+        "off inc below": (inc_off["frac_below"], lambda x: x >= 0.3),
+        "off low below": (low_off["frac_below"], lambda x: x <= 0.1),
+        "off pe_median gain": (1 - low_off["pe_median"] / inc_off["pe_median"], lambda x: x >= 0),
+    }
+    return {k: (v, bool(ok(v))) for k, (v, ok) in checks.items()}
+
+
+def batch(jobs: list[tuple[str, dict, dict, int]]) -> list[tuple[str, dict, int, dict]]:
     """Fly a worker's share of the sweep in lockstep (analysis.demo.simulate.simulate_runs)."""
-    runs = [({**params, "mission.duration": duration} if duration else params, seed)
-            for _, params, _, duration, seed in jobs]
-    return [(f"{variant}/s{seed}", combo, metrics(result.arrays))
-            for (variant, _, combo, _, seed), result in zip(jobs, simulate_runs(runs), strict=True)]
+    results = simulate_runs([(params, seed) for _, params, _, seed in jobs])
+    return [(variant, combo, seed, metrics(r.arrays)) for (variant, _, combo, seed), r in zip(jobs, results, strict=True)]
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("overrides", nargs="*", help="key=JSON list of values to sweep")
     ap.add_argument("--campaign", default=str(DEFAULT_CAMPAIGN))
-    ap.add_argument("--variants", default="incumbent,low_onset")
-    ap.add_argument("--duration", type=float)
-    ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seeds", type=int, default=1)
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--rate", type=float, help="override mission.rate (default: the campaign's)")
+    ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args()
     camp = load_campaign(args.campaign)
     grid = {k: json.loads(v) for k, v in (o.split("=", 1) for o in args.overrides)}
     combos = [dict(zip(grid, vals, strict=True)) for vals in itertools.product(*grid.values())] or [{}]
-    jobs = [(v, {**camp.params(v), **c}, c, args.duration, s)
-            for c in combos for s in range(args.seeds) for v in args.variants.split(",")]
-    size = max(1, min(16, -(-len(jobs) // max(args.jobs, 1))))
+    rate = {} if args.rate is None else {"mission.rate": args.rate}
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    jobs = [(v, {**camp.params(v), **c, **rate}, c, s) for c in combos for s in seeds for v in REGIMES]
+    size = max(1, -(-len(jobs) // max(args.jobs, 1)))
+    parts = [jobs[i:i + size] for i in range(0, len(jobs), size)]
     with Pool(args.jobs) as pool:
-        results = [r for part in pool.map(batch, [jobs[i:i + size] for i in range(0, len(jobs), size)]) for r in part]
-    by_combo: dict[str, dict[str, dict]] = {}
-    for variant, combo, m in results:
-        by_combo.setdefault(json.dumps(combo), {})[variant] = m
-    for combo, runs in by_combo.items():
-        print(combo)
-        for variant, m in runs.items():
-            print(f"  {variant:16s} " + " ".join(f"{k} {v:.3g}" for k, v in m.items()))
-        for s in range(args.seeds):
-            a, b = runs.get(f"incumbent/s{s}"), runs.get(f"low_onset/s{s}")
-            if a and b:
-                ok = (b["pe_p99"] < a["pe_p99"] or b["pe_median"] < a["pe_median"]) and \
-                    b["s_min_J_min"] * 100 <= a["s_min_J_min"] and b["frac_below"] >= 0.3 and b["reach_p99"] > a["reach_p99"]
-                print(f"  s{s}: ratio s_min_J {a['s_min_J_min'] / max(b['s_min_J_min'], 1e-300):.1f}  trade-off shown: {ok}")
+        results = [r for part in pool.map(batch, parts) for r in part]
+    by: dict[tuple[str, int], dict[str, dict[str, float]]] = {}
+    for variant, combo, seed, m in results:
+        by.setdefault((json.dumps(combo), seed), {})[variant] = m
+    for (combo, seed), runs in by.items():
+        met = targets(runs)
+        print(f"{combo} seed {seed}: {sum(ok for _, ok in met.values())}/{len(met)} targets")
+        for variant in REGIMES:
+            print(f"  {variant:14s} " + " ".join(f"{k} {v:.3g}" for k, v in runs[variant].items()))
+        print("  " + ", ".join(f"{k} {v:.3g}{'' if ok else ' (missed)'}" for k, (v, ok) in met.items()))
     return 0
 
 

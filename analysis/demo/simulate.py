@@ -59,8 +59,9 @@ SIGNALS: dict[str, tuple[int, ...]] = {
 
 #: The second word of every run's seed sequence ("brev"): seed s draws from SeedSequence([s, RNG_TAG]).
 RNG_TAG = 0x62726576
-#: At most this many runs fly in one lockstep batch (more adds nothing but memory and a coarser progress count).
-LOCKSTEP_MAX_RUNS = 16
+#: At most this many runs fly in one lockstep batch (the demo's 45 runs on two cores: two batches, 23 + 22; more adds
+#: nothing but memory and a coarser progress count).
+LOCKSTEP_MAX_RUNS = 24
 #: ... and at most this many run-steps (bounds a batch's arrays to ~200 MB for long missions).
 LOCKSTEP_MAX_STEPS = 240_000
 #: Steps per chunk of the after-the-loop observation (bounds its (chunk, 12, 13) stacks).

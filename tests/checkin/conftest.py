@@ -1,7 +1,7 @@
 """A short demo campaign simulated once per session for the Orchestrator tests.
 
 The campaign's own 60 s pass at 25 Hz (the geometry of the default mission, sampled more
-coarsely; see tests/demo/conftest.py), all nine variants.
+coarsely; see tests/demo/conftest.py), all nine variants, one seed each.
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ SHORT_RATE = 25.0
 @pytest.fixture(scope="session")
 def demo_logs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("demo_campaign")
-    simulate_campaign(DEFAULT_CAMPAIGN, out, rate=SHORT_RATE, jobs=2, progress=False)
+    simulate_campaign(DEFAULT_CAMPAIGN, out, rate=SHORT_RATE, seeds=1, jobs=2, progress=False)
     return out
 
 

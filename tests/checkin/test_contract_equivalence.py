@@ -1,10 +1,12 @@
 """The typed check-in contract changed how records are written, not what they say.
 
 ``tests/data/demo_metrics_pre_contract_25hz.json`` is the metrics.json of the demo check-in
-(default campaign at 25 Hz, seed 0) written by the code before the contract (commit 31a1f84),
-with the sha256 of every log it read. A fresh check-in of the same campaign must give the same
-records, value for value: exactly when the logs are byte-identical, to 1e-9 when the simulator
-wrote them differently (e.g. a faster simulator, whose own tests bound the trajectories).
+(the campaign of the time at 25 Hz, seed 0) written by the code before the contract (commit
+31a1f84), with the sha256 of every log it read. A fresh check-in of the same campaign must give
+the same records, value for value: exactly when the logs are byte-identical, to 1e-9 when the
+simulator wrote them differently (e.g. a faster simulator, whose own tests bound the
+trajectories). That campaign is ``tests/data/demo_campaign_v1.yaml``: the shipped demo mission
+has changed since (issue 22), the simulator and the template's metrics have not.
 """
 from __future__ import annotations
 
@@ -43,14 +45,20 @@ def _compare(demo_logs: Path, reference: Path, out: Path) -> None:
     assert floors == {0.025}
 
 
-def test_demo_metrics_equal_those_written_before_the_contract(demo_logs: Path, tmp_path: Path) -> None:
-    _compare(demo_logs, DATA / "demo_metrics_pre_contract_25hz.json", tmp_path / "c")
+CAMPAIGN_V1 = DATA / "demo_campaign_v1.yaml"
+
+
+def test_demo_metrics_equal_those_written_before_the_contract(tmp_path: Path) -> None:
+    from analysis.demo.campaign import simulate_campaign
+
+    simulate_campaign(CAMPAIGN_V1, tmp_path / "logs", rate=25.0, jobs=2, progress=False)
+    _compare(tmp_path / "logs", DATA / "demo_metrics_pre_contract_25hz.json", tmp_path / "c")
 
 
 @pytest.mark.heavy
 def test_default_demo_metrics_equal_those_written_before_the_contract(tmp_path: Path) -> None:
-    """The README's campaign itself (50 Hz)."""
-    from analysis.demo.campaign import DEFAULT_CAMPAIGN, simulate_campaign
+    """That campaign at its own rate (50 Hz)."""
+    from analysis.demo.campaign import simulate_campaign
 
-    simulate_campaign(DEFAULT_CAMPAIGN, tmp_path / "logs", jobs=2, progress=False)
+    simulate_campaign(CAMPAIGN_V1, tmp_path / "logs", jobs=2, progress=False)
     _compare(tmp_path / "logs", DATA / "demo_metrics_pre_contract_50hz.json", tmp_path / "c")

@@ -56,13 +56,13 @@ def test_edits_that_no_run_reads_reuse_every_result(two_logs: Path, tmp_path: Pa
 def test_edits_that_a_run_reads_recompute_every_result(two_logs: Path, tmp_path: Path) -> None:
     cache = tmp_path / "cache"
     first = run_checkin(DEMO_TEMPLATE, logs=two_logs, out=tmp_path / "c0", cache_dir=cache, jobs=1, progress=False)
-    floor = _variant(tmp_path, "floor", ("window: operational, floor: 0.025,", "window: operational, floor: 0.02,"))
+    floor = _variant(tmp_path, "floor", ("window: operational, floor: 0.025,", "window: operational, floor: 0.005,"))
     second = run_checkin(floor, logs=two_logs, out=tmp_path / "c1", cache_dir=cache, jobs=1, progress=False)
     assert second.cache_hits == 0
     changed = {k for k, v in _values(second).items() if _values(first)[k] != v}
     assert changed and all(metric == "s_min_J_frac_below" for _, metric in changed)
     (rec,) = {r.params["floor"] for r in second.records if r.metric == "s_min_J_frac_below"}
-    assert rec == 0.02
+    assert rec == 0.005
 
 
 def test_an_entry_reads_back_exactly_and_a_malformed_one_is_a_miss(two_logs: Path, tmp_path: Path) -> None:

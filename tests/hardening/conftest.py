@@ -24,7 +24,7 @@ def world_proto(tmp_path_factory: pytest.TempPathFactory) -> tuple[World, Path]:
 
     base = tmp_path_factory.mktemp("hardening")
     logs_full = base / "logs_full"
-    simulate_campaign(DEFAULT_CAMPAIGN, logs_full, rate=25.0, variants=list(NEW_VARIANTS), jobs=2, progress=False)
+    simulate_campaign(DEFAULT_CAMPAIGN, logs_full, rate=25.0, seeds=1, variants=list(NEW_VARIANTS), jobs=2, progress=False)
     logs_old = base / "logs_old"
     logs_old.mkdir()
     for v in OLD_VARIANTS:

@@ -189,7 +189,7 @@ def reference(path: Path) -> Reference:
 @pytest.fixture(scope="module")
 def demo_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("bad_logs_demo")
-    simulate_campaign(DEFAULT_CAMPAIGN, out, rate=25.0, variants=list(VARIANTS), jobs=1, progress=False)
+    simulate_campaign(DEFAULT_CAMPAIGN, out, rate=25.0, seeds=1, variants=list(VARIANTS), jobs=1, progress=False)
     return out
 
 

@@ -205,7 +205,7 @@ def template_cases(seed: int, n_data: int) -> Iterator[tuple[str, bytes]]:
 @pytest.fixture(scope="module")
 def demo_logs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("bad_templates_logs")
-    simulate_campaign(DEFAULT_CAMPAIGN, out, rate=25.0, variants=list(VARIANTS), jobs=1, progress=False)
+    simulate_campaign(DEFAULT_CAMPAIGN, out, rate=25.0, seeds=1, variants=list(VARIANTS), jobs=1, progress=False)
     return out
 
 

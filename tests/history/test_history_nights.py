@@ -86,12 +86,13 @@ def test_the_step_is_found_on_its_night_for_the_metrics_that_moved(sequence: dic
     for m in summary:
         xs = levels["incumbent", m]
         before, after = _mean(xs[:CHANGE_AT]), _mean(xs[CHANGE_AT:])
-        rel = abs(after - before) / max(abs(before), abs(after))
+        rel = abs(after - before) / max(abs(before), abs(after)) if (before, after) != (0, 0) else 0.0
         assert rel > 0.08 or rel < 0.03, f"{m}: a {rel:.1%} shift is too near the 5 % gate for this scenario"
         if rel > 0.08:
             moved[m] = (before, after)
-    # the floor moves most of the summary, not the EE error's tail (pe_p99 shifts about 2 %)
-    assert set(moved) == set(summary) - {"pe_p99"}, moved
+    # the floor moves most of the summary, not the EE error's tail (pe_p99 shifts about 3 %) nor coverage
+    # (in this 6 s pass the camera never acquires the target: 0 on every night)
+    assert set(moved) == set(summary) - {"pe_p99", "coverage"}, moved
     capsys.readouterr()
     assert cli_main(["history", "--root", str(sequence["root"]), "--experiment", EXPERIMENT, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -120,7 +121,7 @@ def test_the_step_is_found_on_its_night_for_the_metrics_that_moved(sequence: dic
 
 def test_the_nightly_says_it_on_that_night_and_only_then(sequence: dict) -> None:
     codes = sequence["codes"]
-    # --fail-on-regression: the change night exits 1 (s_min_J_frac_below, reach_p99 got worse), no other night does
+    # --fail-on-regression: the change night exits 1 (reach_p99 got worse), no other night does
     assert codes == [0] * CHANGE_AT + [1] + [0] * (len(NIGHTS) - CHANGE_AT - 1), codes
     assert "metric(s) stepped on this night (--fail-on-regression)" not in sequence["outs"][CHANGE_AT]  # stderr
     for i, folder in enumerate(sequence["folders"]):

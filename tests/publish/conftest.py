@@ -68,13 +68,13 @@ def _hostile_template(tmp: Path, logs: Path) -> Path:
 
 @pytest.fixture(scope="session")
 def hostile_checkin(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A check-in of real demo logs (30 s at 10 Hz) whose variants, claims, title and a figure
+    """A check-in of real demo logs (the 60 s pass at 10 Hz, seed 0) whose variants, claims, title and a figure
     title are hostile; run, adjudicated, its page written by ``checkin report --html``."""
     tmp = tmp_path_factory.mktemp("publish_hostile")
     campaign = load_campaign(DEFAULT_CAMPAIGN)
     logs = tmp / "mcap"
     logs.mkdir()
-    specs = {s.variant: s for s in campaign.runs(variants=["incumbent", "low_onset"], rate=10.0, duration=30.0)}
+    specs = {s.variant: s for s in campaign.runs(variants=["incumbent", "low_onset"], rate=10.0, seeds=1)}
     for variant, spec in specs.items():
         flight = simulate_run(spec.params, spec.seed)
         if variant == "incumbent":

@@ -72,6 +72,10 @@ def test_a_legend_click_hides_a_variant(demo_page: Any) -> None:
     before = demo_page.execute_script(COLOURED, canvas, [0xE6, 0x9F, 0x00])
     assert before > 200
     item = demo_page.find_element("css selector", f'#figure-s_min_J .legend li[data-variant="{variant}"]')
+    # sections are content-visibility: auto: let the ones around the legend render (and the layout
+    # settle) before clicking, or a section below may still sit on a 900 px placeholder over it
+    demo_page.execute_script("arguments[0].scrollIntoView({block: 'center'})", item)
+    demo_page.execute_script("return new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
     item.click()
     shown = demo_page.execute_script("""
         const p = window.checkinPage.plots.find(p => p.name === 's_min_J');
@@ -79,7 +83,7 @@ def test_a_legend_click_hides_a_variant(demo_page: Any) -> None:
     assert shown == [[False, False, False]]
     assert "off" in item.get_attribute("class")
     after = demo_page.execute_script(COLOURED, canvas, [0xE6, 0x9F, 0x00])
-    assert after < before / 10
+    assert after < before / 5   # what stays is other curves' pixels that blend within the tolerance
     item.click()  # and back
     assert demo_page.execute_script(COLOURED, canvas, [0xE6, 0x9F, 0x00]) > before * 0.9
 

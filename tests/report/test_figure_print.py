@@ -43,7 +43,7 @@ def drawn(tmp_path_factory: pytest.TempPathFactory):
     """Every figure a check-in (four demo variants) and its report draw, captured as
     matplotlib objects before they are saved: (file stem, figure), and the report's .tex."""
     tmp = tmp_path_factory.mktemp("print")
-    simulate_campaign(DEFAULT_CAMPAIGN, tmp / "logs", rate=10.0, duration=30.0, progress=False,
+    simulate_campaign(DEFAULT_CAMPAIGN, tmp / "logs", rate=10.0, duration=30.0, seeds=1, progress=False,
                       variants=["incumbent", "low_onset", "incumbent_off", "low_onset_off"])
     captured = []
     real_save = overlay.save
