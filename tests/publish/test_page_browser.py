@@ -83,7 +83,7 @@ def test_a_legend_click_hides_a_variant(demo_page: Any) -> None:
     assert shown == [[False, False, False]]
     assert "off" in item.get_attribute("class")
     after = demo_page.execute_script(COLOURED, canvas, [0xE6, 0x9F, 0x00])
-    assert after < before / 5   # what stays is other curves' pixels that blend within the tolerance
+    assert after < before / 5   # at least 80 % of those pixels are gone with the variant
     item.click()  # and back
     assert demo_page.execute_script(COLOURED, canvas, [0xE6, 0x9F, 0x00]) > before * 0.9
 
