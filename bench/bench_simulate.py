@@ -11,7 +11,8 @@ in the same run (medians; the variants of a part interleaved so that they see th
    interpreter: imports, simulation, encoding, writing), against the same command on the tree of
    a baseline commit (``--base``, default 0b0963b: the simulator before this work, checked out
    with ``git archive`` into a temp folder), ``--jobs 2`` and ``--jobs 1``; wall seconds and the
-   CPU seconds of the process tree;
+   CPU seconds of the process tree. Both trees fly this tree's campaign file (``--campaign`` for
+   another), so they do the same work;
 3. the floor: the LAPACK calls a run-step needs (both sites' SVDs, both witnesses), timed alone;
 4. one run's MCAP: ``encode_run`` (array-built) against ``encode_run_writer`` (mcap's Writer,
    message by message) and the mcap-ros2-support dict writer (one dict per message) on the same
@@ -63,21 +64,21 @@ def load() -> str:
     return "/".join(f"{x:.1f}" for x in os.getloadavg())
 
 
-def cli_campaign(tree: Path, jobs: int) -> tuple[float, float]:
-    """Wall and CPU seconds (the process and its children) of `checkin simulate` from ``tree``."""
+def cli_campaign(tree: Path, campaign: Path, expected: int, jobs: int) -> tuple[float, float]:
+    """Wall and CPU seconds (the process and its children) of `checkin simulate CAMPAIGN` from ``tree``."""
     out = Path(tempfile.mkdtemp(prefix="bench-sim-")) / "demo"
     env = {**os.environ, "PYTHONPATH": str(tree)}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "analysis.cli", "simulate", str(tree / "analysis_YAMLs/campaigns/demo.yaml"),
+    subprocess.run([sys.executable, "-m", "analysis.cli", "simulate", str(campaign),
                     "--out", str(out), "--jobs", str(jobs)], cwd=out.parent, env=env, check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     wall = time.perf_counter() - t
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     n = len(list(out.glob("*.mcap")))
     shutil.rmtree(out.parent, ignore_errors=True)
-    if n != 9:
-        raise SystemExit(f"{tree}: the campaign wrote {n} logs, expected 9")
+    if n != expected:
+        raise SystemExit(f"{tree}: the campaign wrote {n} logs, expected {expected}")
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
@@ -105,6 +106,7 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--base", default="0b0963b", help="baseline commit for the campaign part")
     ap.add_argument("--parts", default="steps,floor,campaign,encode")
+    ap.add_argument("--campaign", type=Path, default=DEFAULT_CAMPAIGN, help="the campaign both trees fly (part 2)")
     args = ap.parse_args()
     parts = set(args.parts.split(","))
     camp = load_campaign(DEFAULT_CAMPAIGN)
@@ -149,6 +151,10 @@ def main() -> int:
               f"{(sites + witness) * 1e6:.1f} us: at most {1 / (sites + witness):.0f} steps/s per core", flush=True)
 
     if "campaign" in parts:
+        args.campaign = args.campaign.resolve()
+        flown = load_campaign(args.campaign)
+        expected = len(flown.variants) * flown.seeds
+        print(f"campaign {args.campaign}: {expected} runs", flush=True)
         with tempfile.TemporaryDirectory(prefix="bench-base-") as tmp:
             base_tree = Path(tmp)
             archive = subprocess.run(["git", "archive", args.base], cwd=ROOT, capture_output=True, check=True).stdout
@@ -157,7 +163,8 @@ def main() -> int:
             for _ in range(args.repeats):
                 for jobs in (2, 1):
                     for label, tree in ((f"base {args.base}", base_tree), ("this tree", ROOT)):
-                        results.setdefault(f"{label}, jobs={jobs}", []).append(cli_campaign(tree, jobs))
+                        results.setdefault(f"{label}, jobs={jobs}", []).append(
+                            cli_campaign(tree, args.campaign, expected, jobs))
             for jobs in (2, 1):
                 b = results[f"base {args.base}, jobs={jobs}"]
                 t = results[f"this tree, jobs={jobs}"]
