@@ -18,7 +18,7 @@ by seed or flown on different seeds) through analysis.inference and the rule its
 --simulator also flies a handful of claims through the real simulator and the whole check-in
 (`checkin simulate` into a temp folder, `checkin run` with a copy of the demo template carrying
 these claims, the claims judged): A/A on other seeds, A/A on the same seeds, the EE position
-gain 1.0 -> 1.001 and 0.999 (negligible), and the low onset's pe_median (a real improvement).
+gain x1.001 and x0.999 (negligible), and the low onset's pe_median (a real improvement).
 Prints markdown tables for docs/calibration.md and BENCHMARKS.md.
 """
 from __future__ import annotations
@@ -159,21 +159,21 @@ claims:
     improves:
       - {metric: pe_median, direction: lower}
   - id: gain_up_negligible
-    description: "EE position gain 1.0 -> 1.001 improves pe_median"
+    description: "EE position gain x1.001 improves pe_median"
     candidate: gain_1p001
     incumbent: incumbent
     regime: {targeting: "on"}
     improves:
       - {metric: pe_median, direction: lower}
   - id: gain_down_negligible
-    description: "EE position gain 1.0 -> 0.999 improves pe_median"
+    description: "EE position gain x0.999 improves pe_median"
     candidate: gain_0p999
     incumbent: incumbent
     regime: {targeting: "on"}
     improves:
       - {metric: pe_median, direction: lower}
   - id: low_onset_pe_median
-    description: "the low onset improves pe_median (real, -70 %; no gates: the improvement alone)"
+    description: "the low onset improves pe_median (real, -31 %; no gates: the improvement alone)"
     candidate: low_onset
     incumbent: incumbent
     regime: {targeting: "on"}
@@ -188,9 +188,10 @@ def simulator_claims(jobs: int, seeds: int) -> list[str]:
     work = Path(tempfile.mkdtemp(prefix="calibration-sim-"))
     (work / ".checkin").mkdir()
     camp = yaml.safe_load((ROOT / "analysis_YAMLs" / "campaigns" / "demo.yaml").read_text())
+    gain = float(camp["base"]["controller"]["ee"]["position"]["gain"])  # the campaign's own: x1.001 is negligible
     camp["variants"] = {"incumbent": {}, "incumbent_twin": {}, "incumbent_again": {}, "low_onset": camp["variants"]["low_onset"],
-                        "gain_1p001": {"controller.ee.position.gain": 1.001},
-                        "gain_0p999": {"controller.ee.position.gain": 0.999}}
+                        "gain_1p001": {"controller.ee.position.gain": gain * 1.001},
+                        "gain_0p999": {"controller.ee.position.gain": gain * 0.999}}
     campaign = work / "campaign.yaml"
     campaign.write_text(yaml.safe_dump(camp, sort_keys=False))
     logs = work / "logs"
