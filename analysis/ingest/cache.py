@@ -29,7 +29,7 @@ from analysis.ingest.errors import IngestError
 from analysis.provenance import sha256_file
 
 #: bump when decoded values could change for the same bytes
-DECODER_VERSION = "ingest-2"
+DECODER_VERSION = "ingest-3"  # 3: schemaless JSON entries hold every field (their key said so; 2 stored the fields asked)
 _META = b"breve_ingest"
 
 

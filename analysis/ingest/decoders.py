@@ -64,18 +64,55 @@ class ChannelDecoder(Protocol):
         ...
 
 
+class DecoderBudget:
+    """What the decoders of one file may cost together (``Limits.max_decoders`` and
+    ``Limits.max_decoder_fields``), charged before a decoder is built.
+
+    Once a decoder has been refused for the budget, every later one is too (the refusal names
+    the bound), so the refusals of a file of 65,535 schemas cost no parsing each.
+    """
+
+    def __init__(self, limits: Limits = DEFAULT_LIMITS) -> None:
+        self.limits = limits
+        self.decoders = 0
+        self.fields = 0
+        self.spent: str | None = None
+
+    def check(self) -> None:
+        """Raises DecoderError once the budget is spent."""
+        if self.spent is not None:
+            raise DecoderError(self.spent)
+
+    def charge(self, fields: int) -> None:
+        """Count one more decoder of ``fields`` fields, or refuse it (DecoderError)."""
+        self.check()
+        lim = self.limits
+        if self.decoders + 1 > lim.max_decoders:
+            self.spent = (f"not decoded: this file needs more than {lim.max_decoders} decoders (one per distinct "
+                          f"schema; Limits.max_decoders)")
+        elif self.fields + fields > lim.max_decoder_fields:
+            self.spent = (f"not decoded: this file's decoders would expand to more than {lim.max_decoder_fields} "
+                          f"fields together ({self.decoders} decoders built so far; Limits.max_decoder_fields)")
+        self.check()
+        self.decoders += 1
+        self.fields += fields
+
+
 # ---------------------------------------------------------------------------- ROS 2 CDR
 
 class Ros2Decoder:
     """ROS 2 CDR payloads (``cdr`` message encoding, ``ros2msg`` schema)."""
 
-    def __init__(self, schema: Schema | None, where: str, limits: Limits = DEFAULT_LIMITS) -> None:
+    def __init__(self, schema: Schema | None, where: str, limits: Limits = DEFAULT_LIMITS,
+                 budget: DecoderBudget | None = None) -> None:
         if schema is None:
             raise DecoderError(f"{where}: a cdr channel needs a ros2msg schema")
         text = schema.data.decode("utf-8", "replace")
         defs = parse_schema(schema.name, text, where)
         self.typ = main_type(schema.name)
-        check_size(defs, self.typ, limits.max_schema_fields, limits.max_chunk_bytes)
+        n_fields = check_size(defs, self.typ, limits.max_schema_fields, limits.max_chunk_bytes)
+        if budget is not None:
+            budget.charge(n_fields)  # before the (costly) compilation
         self.dec: FixedDecoder | GeneralDecoder = make_decoder(defs, self.typ)
         self.fast = self.dec.fast
         self.leaf_keys: list[str] | None = [leaf.key for leaf in self.dec.leaves]
@@ -229,7 +266,10 @@ class JsonDecoder:
 
     fast = False
 
-    def __init__(self, schema: Schema | None, where: str, limits: Limits = DEFAULT_LIMITS) -> None:
+    def __init__(self, schema: Schema | None, where: str, limits: Limits = DEFAULT_LIMITS,
+                 budget: DecoderBudget | None = None) -> None:
+        if budget is not None:
+            budget.charge(1)
         self.leaf_keys: list[str] | None = None
         self.max_fields = limits.max_schema_fields
         if schema is not None and schema.data:
@@ -291,12 +331,15 @@ class ProtobufDecoder:
 
     fast = False
 
-    def __init__(self, schema: Schema | None, where: str, limits: Limits = DEFAULT_LIMITS) -> None:
+    def __init__(self, schema: Schema | None, where: str, limits: Limits = DEFAULT_LIMITS,
+                 budget: DecoderBudget | None = None) -> None:
         from mcap.records import Schema as McapSchema
         from mcap_protobuf.decoder import DecoderFactory
 
         if schema is None:
             raise DecoderError(f"{where}: a protobuf channel needs a protobuf schema")
+        if budget is not None:
+            budget.charge(1)
         try:
             decode = DecoderFactory().decoder_for("protobuf", McapSchema(id=schema.id, name=schema.name, encoding=schema.encoding,
                                                                 data=schema.data))
@@ -322,7 +365,7 @@ class ProtobufDecoder:
         return _RowSink(self._parse, lambda: keys if keys is not None else self.leaf_keys, self.max_fields)
 
 
-Factory = Callable[["Schema | None", str, Limits], ChannelDecoder]
+Factory = Callable[["Schema | None", str, Limits, "DecoderBudget | None"], ChannelDecoder]
 
 #: message encoding -> (accepted schema encodings, factory)
 DECODERS: dict[str, tuple[tuple[str, ...], Factory]] = {
@@ -332,7 +375,8 @@ DECODERS: dict[str, tuple[tuple[str, ...], Factory]] = {
 }
 
 
-def decoder_for(message_encoding: str, schema: Schema | None, where: str, limits: Limits = DEFAULT_LIMITS) -> ChannelDecoder:
+def decoder_for(message_encoding: str, schema: Schema | None, where: str, limits: Limits = DEFAULT_LIMITS,
+                budget: DecoderBudget | None = None) -> ChannelDecoder:
     """The decoder of one channel.
 
     Args:
@@ -340,6 +384,8 @@ def decoder_for(message_encoding: str, schema: Schema | None, where: str, limits
         schema: its Schema record (None for a channel without one).
         where: the file and topic, for error messages.
         limits: the bounds a schema must stay within (``max_schema_fields``).
+        budget: what the file's decoders may still cost (``max_decoders``,
+            ``max_decoder_fields``); None: no per-file bound.
 
     Raises:
         DecoderError: the encoding (or its schema encoding) is not supported, or the schema
@@ -354,7 +400,9 @@ def decoder_for(message_encoding: str, schema: Schema | None, where: str, limits
     if enc not in schema_encs:
         raise DecoderError(f"{where}: message encoding {message_encoding!r} with schema encoding {enc!r} is not supported")
     try:
-        return factory(schema, where, limits)
+        if budget is not None:
+            budget.check()  # a spent budget refuses before any schema is parsed
+        return factory(schema, where, limits, budget)
     except IngestError as err:
         if str(err).startswith(where):
             raise DecoderError(str(err)) from err

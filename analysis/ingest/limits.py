@@ -36,14 +36,22 @@ class Limits:
             types counted once per place they appear, fixed arrays of messages once per
             element). A ``ros2msg`` schema above it, or JSON messages with more distinct
             keys, make that channel refuse to decode with one line; other channels decode.
+        max_decoders: most decoders built for one file (one per distinct schema and message
+            encoding, built only for the channels asked for). A file of tens of thousands of
+            schemas would otherwise cost a compiled decoder each; past the bound a channel
+            refuses to decode with one line naming it, the channels decoded so far keep theirs.
+        max_decoder_fields: most fields the decoders of one file expand to together (each
+            ``ros2msg`` decoder counts its fields, others count 1); past it, as ``max_decoders``.
     """
 
     max_chunk_bytes: int = 128 * MIB
     max_record_bytes: int = 128 * MIB
     max_schema_fields: int = 10_000
+    max_decoders: int = 4096
+    max_decoder_fields: int = 200_000
 
     def __post_init__(self) -> None:
-        for name in ("max_chunk_bytes", "max_record_bytes", "max_schema_fields"):
+        for name in ("max_chunk_bytes", "max_record_bytes", "max_schema_fields", "max_decoders", "max_decoder_fields"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"Limits.{name} must be a positive int, not {value!r}")

@@ -36,7 +36,7 @@ import numpy as np
 from analysis.ingest import chunks as ck
 from analysis.ingest.cache import ColumnCache
 from analysis.ingest.crc import crc32_range
-from analysis.ingest.decoders import ChannelDecoder, Columns, DecoderError, Sink, decoder_for
+from analysis.ingest.decoders import ChannelDecoder, Columns, DecoderBudget, DecoderError, Sink, decoder_for
 from analysis.ingest.errors import DamageWarning, IngestError
 from analysis.ingest.fileio import LogFile, check_magic, open_file
 from analysis.ingest.findings import Damage, SpecNote
@@ -153,6 +153,7 @@ class Log:
         self._cache = ColumnCache(cache_dir) if cache_dir is not None and cache_dir is not False else None
         self._decoders: dict[int, ChannelDecoder | LogError] = {}
         self._by_schema: dict[tuple[int, str], ChannelDecoder | DecoderError] = {}
+        self._budget = DecoderBudget(self.limits)  # decoders are built lazily, for the channels asked for
         self._times: dict[int, np.ndarray] = {}
         self._order: dict[int, tuple[int, int]] = {}
         self.damage: list[Damage] = list(self._scan.damage)
@@ -322,7 +323,7 @@ class Log:
         shared = self._by_schema.get(key)
         if shared is None:  # channels of one schema and encoding share one decoder (and its reason)
             try:
-                shared = decoder_for(info.message_encoding, schema, where, self.limits)
+                shared = decoder_for(info.message_encoding, schema, where, self.limits, self._budget)
             except DecoderError as err:
                 msg = str(err)
                 shared = DecoderError(msg[len(where) + 2:] if msg.startswith(where + ": ") else msg)
@@ -569,10 +570,19 @@ class Log:
             if self._cache is not None and dec.fast and not self._cache_fixed:
                 self._bypassed += 1  # decoding a fixed layout is as fast as reading it back
             elif self._cache is not None:
+                # the key says exactly what the entry holds: the fields asked for, or (None) every
+                # field, which is what a channel whose fields only its data can tell always stores
                 cache_keys[topic] = self._cache.entry_key(self.sha256, topic, keys if f is not None else None)
                 hit = self._cache.get(cache_keys[topic])
                 if hit is not None:
                     cols, dmg = hit
+                    try:
+                        cols = self._trim(topic, cols, f)
+                    except LogError as err:
+                        if stop:
+                            raise
+                        result[topic] = err
+                        continue
                     self._record([Damage(**{**d, "topics": tuple(d["topics"])}) for d in dmg])
                     result[topic] = cols
                     continue
@@ -584,6 +594,9 @@ class Log:
                         raise got
                     result[topic] = got
                     continue
+                if topic in cache_keys and self._cache is not None:  # (untrimmed: see the key above)
+                    dmg = [d.to_dict() for d in self.damage if d.kind in ("chunk", "message") and topic in d.topics]
+                    self._cache.put(cache_keys[topic], got, dmg)
                 try:
                     cols = self._trim(topic, got, fields.get(topic))
                 except LogError as err:
@@ -592,9 +605,6 @@ class Log:
                     result[topic] = err
                     continue
                 result[topic] = cols
-                if topic in cache_keys and self._cache is not None:
-                    dmg = [d.to_dict() for d in self.damage if d.kind in ("chunk", "message") and topic in d.topics]
-                    self._cache.put(cache_keys[topic], cols, dmg)
         return {t: result[t] for t in topics}
 
     def _trim(self, topic: str, cols: Columns, f: list[str] | str | None) -> Columns:

@@ -29,6 +29,8 @@ PRIMITIVES: dict[str, tuple[str, int]] = {
     "float32": ("f4", 4), "float64": ("f8", 8),
 }
 STRINGS = ("string", "wstring")
+#: deepest nesting of message types a decoder is built for (the decoders' own bound)
+MAX_NESTING = 32
 #: the member rosidl gives a message without fields
 EMPTY_MEMBER = "structure_needs_at_least_one_member"
 
@@ -230,17 +232,24 @@ def parse_schema(name: str, text: str, where: str = "<schema>") -> dict[str, Msg
 
 
 def is_fixed(defs: dict[str, MsgDef], typ: str) -> bool:
-    """True when every message of ``typ`` has the same size (no strings, no sequences)."""
-    def walk(t: str, depth: int) -> bool:
-        if depth > 64:
-            raise SchemaError(f"type {t} is recursive")
+    """True when every message of ``typ`` has the same size (no strings, no sequences).
+
+    Iterative (an explicit stack), so a deep chain of nested types costs no Python recursion;
+    :func:`check_size` bounds the depth before any decoder is built.
+    """
+    seen: set[str] = set()
+    stack = [typ]
+    while stack:
+        t = stack.pop()
+        if t in seen:
+            continue
+        seen.add(t)
         for f in defs[t].fields:
             if f.is_sequence or f.type in STRINGS:
                 return False
-            if not f.is_primitive and not walk(f.type, depth + 1):
-                return False
-        return True
-    return walk(typ, 0)
+            if not f.is_primitive:
+                stack.append(f.type)
+    return True
 
 
 def main_type(name: str) -> str:
@@ -248,37 +257,61 @@ def main_type(name: str) -> str:
     return _short(name)
 
 
-def check_size(defs: dict[str, MsgDef], typ: str, max_fields: int, max_bytes: int) -> None:
+def _too_deep(typ: str, max_depth: int) -> SchemaError:
+    return SchemaError(f"type {typ} nests message types more than {max_depth} levels deep; not decoded")
+
+
+def check_size(defs: dict[str, MsgDef], typ: str, max_fields: int, max_bytes: int,
+               max_depth: int = MAX_NESTING) -> int:
     """Refuse a type whose layout is too large to decode: a bound on work, not on the wire format.
 
     Counts the fields ``typ`` expands to (a nested type once per place it appears, a fixed
     array of messages or strings once per element; a sequence's elements are bounded by the
-    bytes of each message instead) and the smallest size a message of it can have on the wire.
-    Both are computed per type once (memoised), so a schema of K types that each hold two
-    fields of the next is checked in K steps, although it expands to 2**K fields.
+    bytes of each message instead), the smallest size a message of it can have on the wire,
+    and how deep its message types nest. Each is computed per type once (memoised), so a
+    schema of K types that each hold two fields of the next is checked in K steps, although
+    it expands to 2**K fields. The walk is iterative (an explicit stack, no Python
+    recursion), so a chain of thousands of nested types is refused in one line, not a
+    RecursionError.
+
+    Returns:
+        The number of fields the type expands to (what its decoder will cost).
 
     Raises:
-        SchemaError: the type expands to more than ``max_fields`` fields, a message of it
-            needs more than ``max_bytes`` bytes, or it contains itself.
+        SchemaError: the type nests more than ``max_depth`` levels, expands to more than
+            ``max_fields`` fields, a message of it needs more than ``max_bytes`` bytes, or it
+            contains itself.
     """
-    fields: dict[str, int] = {}
-    wire: dict[str, int] = {}
-    visiting: set[str] = set()
-
-    def walk(t: str) -> tuple[int, int]:
-        if t in fields:
-            return fields[t], wire[t]
-        if t in visiting:
-            raise SchemaError(f"type {t} contains itself")
-        visiting.add(t)
-        n_fields = n_bytes = 0
+    done: dict[str, tuple[int, int, int]] = {}  # type -> (fields, wire bytes, nesting levels)
+    on_path: set[str] = set()
+    stack: list[tuple[str, bool]] = [(typ, False)]
+    while stack:
+        t, expanded = stack.pop()
+        if t in done:
+            continue
+        if not expanded:
+            if t in on_path:
+                raise SchemaError(f"type {t} contains itself")
+            if len(on_path) > max_depth:  # (early: the chain is refused before it is walked whole)
+                raise _too_deep(typ, max_depth)
+            on_path.add(t)
+            stack.append((t, True))
+            for f in defs[t].fields:
+                if not f.is_primitive and f.type not in STRINGS and f.type not in done:
+                    if f.type in on_path:
+                        raise SchemaError(f"type {f.type} contains itself")
+                    stack.append((f.type, False))
+            continue
+        on_path.discard(t)
+        n_fields = n_bytes = levels = 0
         for f in defs[t].fields:
             if f.is_primitive:
                 per, size = 1, PRIMITIVES[f.type][1]
             elif f.type in STRINGS:
                 per, size = 1, 4
             else:
-                per, size = walk(f.type)
+                per, size, sub = done[f.type]
+                levels = max(levels, sub)
             if f.is_sequence:
                 n_fields, n_bytes = n_fields + per, n_bytes + 4
             elif f.array is not None:
@@ -288,14 +321,14 @@ def check_size(defs: dict[str, MsgDef], typ: str, max_fields: int, max_bytes: in
                 n_fields, n_bytes = n_fields + per, n_bytes + size
             # capped so a fan-out bomb's counts stay small integers while being refused
             n_fields, n_bytes = min(n_fields, max_fields + 1), min(n_bytes, max_bytes + 1)
-        visiting.discard(t)
-        fields[t], wire[t] = n_fields, n_bytes
-        return n_fields, n_bytes
-
-    n_fields, n_bytes = walk(typ)
+        done[t] = (n_fields, n_bytes, levels + 1)
+    n_fields, n_bytes, levels = done[typ]
+    if levels - 1 > max_depth:  # a type reached first by a shorter path is memoised: its depth counts here
+        raise _too_deep(typ, max_depth)
     if n_fields > max_fields:
         raise SchemaError(f"type {typ} expands to more than {max_fields} fields (Limits.max_schema_fields); "
                           "not decoded")
     if n_bytes > max_bytes:
         raise SchemaError(f"a message of type {typ} needs at least {n_bytes} bytes, more than any chunk may hold "
                           "(Limits.max_chunk_bytes); not decoded")
+    return n_fields

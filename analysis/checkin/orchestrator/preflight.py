@@ -98,9 +98,10 @@ def preflight(template: Template, logs: Sequence[Path], *, known_good: int = 0) 
                     seen.topics[topic] = seen.topics.get(topic, 0) + 1
                     if topic in wanted:
                         try:
-                            seen.fields.setdefault(topic, set()).update(log.fields(topic))
+                            fields = log.fields(topic)
                         except CheckinError:
-                            continue  # no decoder for the channel: the run says why
+                            continue  # no decoder for the channel: the run says why (its real cause)
+                        seen.fields.setdefault(topic, set()).update(fields)
         except CheckinError:
             continue  # not openable: fails alone, with its own reason
     if seen.logs and not known_good:
