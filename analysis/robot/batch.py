@@ -165,7 +165,9 @@ def batch_witnesses(
     keys = witness_keys(robot)
     out = {k: np.full((n, _VECTORS[k]) if k in _VECTORS else (n,), np.nan) for k in keys}
     sel = TASK_ROWS[rows]
-    step = max(int(chunk), 1)
+    # rows x (joints x 16 + 12 x nv) floats per chunk: fewer rows for a model of many joints, so a
+    # model at the DoF bound (analysis.robot.urdf.MAX_URDF_DOF) holds what the demo robot does
+    step = max(min(int(chunk), int(chunk) * 16 // max(robot.nv, 1)), 1)
     for lo in range(0, n, step):
         hi = min(lo + step, n)
         m = BATCH_METHODS[method](robot, Qc[lo:hi])

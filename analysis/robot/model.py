@@ -34,6 +34,7 @@ from analysis.robot.chain import (
     ChainError,
     ChainSpec,
 )
+from analysis.robot.urdf import UrdfError, read_urdf
 
 Root = Literal["fixed", "free_flyer"]
 #: The roots a model can have.
@@ -162,28 +163,11 @@ class JointInfo:
     effort: float
 
 
-#: A URDF larger than this is refused before it is parsed (a robot's kinematics is kilobytes;
-#: meshes live in files of their own, which are never read).
-MAX_URDF_BYTES = 32 << 20
-
-
 def _read_urdf(path: Path) -> ET.Element:
-    if not path.exists():
-        raise RobotError(f"{path}: URDF not found")
-    if not path.is_file():
-        raise RobotError(f"{path}: not a regular file (a folder, FIFO or device); a URDF file is needed")
-    if path.stat().st_size > MAX_URDF_BYTES:
-        raise RobotError(f"{path}: {path.stat().st_size} bytes, larger than the {MAX_URDF_BYTES >> 20} MiB "
-                         "a URDF may be (analysis.robot.model.MAX_URDF_BYTES)")
-    # Parse the XML first: a clear line/column for broken files, and urdfdom (which prints
-    # its own errors to stderr) only ever sees well-formed <robot> documents.
     try:
-        root = ET.parse(path).getroot()
-    except (ET.ParseError, OSError) as err:
-        raise RobotError(f"{path}: not a readable XML file: {err}") from err
-    if root.tag != "robot":
-        raise RobotError(f"{path}: not a URDF: the root element is <{root.tag}>, expected <robot>")
-    return root
+        return read_urdf(path)
+    except UrdfError as err:
+        raise RobotError(str(err)) from err
 
 
 def _lock_value(model: pin.Model, jid: int, value: float, path: Path) -> np.ndarray:

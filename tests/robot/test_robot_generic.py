@@ -225,7 +225,7 @@ def test_bad_config_is_one_clear_line(tmp_path: Path) -> None:
     broken = tmp_path / "broken.urdf"
     broken.write_text('<robot name="b"><link name="a"/><joint name="j" type="revolute"><parent link="a"/>'
                       '<child link="missing"/></joint></robot>')
-    with pytest.raises(RobotError, match=r"broken\.urdf: cannot load URDF"):
+    with pytest.raises(RobotError, match=r"broken\.urdf: joint 'j': its child link 'missing' is not a link of the URDF"):
         RobotModel(broken, "fixed", "a")
     # a template's mapping: urdf relative to the template's folder, unknown keys named
     cfg = RobotConfig.from_mapping({"urdf": "robots/panda.urdf", "root": "fixed", "ee_frame": "panda_hand_tcp",
