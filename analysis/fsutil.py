@@ -13,6 +13,11 @@
 - :func:`append_locked`: append-only ledgers (CLAIMS.md, claims.jsonl) under the lock; the
   whole ledger is rewritten atomically with the old bytes kept as a prefix, so a crash
   mid-write leaves the old ledger intact.
+- :func:`fs_text` and :func:`texts`: a file name as text every output can hold. Linux allows
+  any bytes but ``/`` and NUL in a name; Python keeps those that are not UTF-8 as lone
+  surrogates, which no JSON, Parquet, DuckDB or UTF-8 file can carry. They are written as
+  ``\\xNN`` escapes of the raw bytes (``low\\xffonset.mcap``), so the name stays readable and
+  its bytes recoverable.
 """
 from __future__ import annotations
 
@@ -22,11 +27,14 @@ import errno
 import fcntl
 import glob
 import os
+import re
 import shutil
 import tempfile
 import time
 from collections.abc import Iterator, Mapping
+from dataclasses import fields, is_dataclass, replace
 from pathlib import Path
+from typing import Any, TypeVar
 
 from analysis.errors import CheckinError
 
@@ -41,6 +49,64 @@ _UMASK = _read_umask()
 #: modes for outputs created through temp files (mkstemp/mkdtemp make them private)
 FILE_MODE = 0o666 & ~_UMASK
 DIR_MODE = 0o777 & ~_UMASK
+
+
+T = TypeVar("T")
+
+
+def is_text(value: str) -> bool:
+    """``value`` holds no lone surrogate (a byte of a file name that is not UTF-8)."""
+    if value.isascii():
+        return True
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
+def fs_text(value: str | os.PathLike[str]) -> str:
+    """A file system name (or any text holding one) as valid UTF-8 text: bytes that are not
+    UTF-8 (lone surrogates U+DC80..U+DCFF, Python's ``surrogateescape``) become ``\\xNN``
+    escapes of those bytes, any other lone surrogate ``\\uNNNN``."""
+    raw = os.fspath(value)
+    if is_text(raw):
+        return raw
+    return _SURROGATE.sub(_escaped, raw)
+
+
+_SURROGATE = re.compile("[\ud800-\udfff]")
+
+
+def _escaped(m: re.Match[str]) -> str:
+    code = ord(m.group())
+    return f"\\x{code - 0xDC00:02x}" if 0xDC80 <= code <= 0xDCFF else f"\\u{code:04x}"
+
+
+def texts(obj: T) -> T:
+    """``obj`` with every string in it passed through :func:`fs_text`: strings, tuples, lists,
+    dicts (keys too) and frozen dataclasses, rebuilt only where something changed."""
+    return _texts(obj)  # type: ignore[no-any-return]
+
+
+def _texts(obj: Any) -> Any:
+    if isinstance(obj, str):
+        return fs_text(obj)
+    if isinstance(obj, tuple | list):
+        new = [_texts(x) for x in obj]
+        return obj if all(a is b for a, b in zip(new, obj, strict=True)) else type(obj)(new)
+    if isinstance(obj, dict):
+        items = [(_texts(k), _texts(v)) for k, v in obj.items()]
+        return obj if all(a is k and b is v for (a, b), (k, v) in zip(items, obj.items(), strict=True)) else dict(items)
+    if is_dataclass(obj) and not isinstance(obj, type):
+        changes = {}
+        for f in fields(obj):
+            value = getattr(obj, f.name)
+            new = _texts(value)
+            if new is not value:
+                changes[f.name] = new
+        return replace(obj, **changes) if changes else obj
+    return obj
 
 
 class OutputError(CheckinError):

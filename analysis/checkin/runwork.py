@@ -39,6 +39,7 @@ from analysis.contract.records import (
     WitnessSummary,
 )
 from analysis.errors import CheckinError
+from analysis.fsutil import is_text, texts
 from analysis.ingest import Damage, Log, open_log
 from analysis.plots.envelope import Envelope, envelope
 from analysis.provenance import sha256_bytes
@@ -222,6 +223,13 @@ def _damage_record(d: Damage) -> DamageRecord:
                         last_ns=d.last_ns, count=d.count)
 
 
+def as_text(result: RunResult, log_path: str) -> RunResult:
+    """``result`` with every string valid text when ``log_path`` is a name holding bytes that are
+    not UTF-8 (its ``log``, a run or variant named by the file, the reasons and damage quoting
+    it: :func:`analysis.fsutil.fs_text`), so every output can hold it."""
+    return result if is_text(log_path) else texts(result)
+
+
 def failed_result(log_path: str, template: Template, reason: str, sha256: str | None = None) -> RunResult:
     """The result of a run whose work never came back or could not start: status ``failed``,
     identity from the file name, one null record per metric, so the check-in completes
@@ -238,7 +246,7 @@ def failed_result(log_path: str, template: Template, reason: str, sha256: str | 
                     params={}, mission_id=None, log=str(path), sha256=sha256, status="failed", reasons=(reason,),
                     identity="file name")
     records = tuple(_record(run, m, None, m.unit, 0, 0, f"run failed: {reason}") for m in template.metrics.values())
-    return RunResult(run, records, {}, {})
+    return as_text(RunResult(run, records, {}, {}), log_path)
 
 
 # --- the work ------------------------------------------------------------------------
@@ -430,13 +438,20 @@ def process_run(log_path: str, sha256: str | None = None, *, template_path: str,
     """Check in one run. See the module docstring; never raises for a bad log.
 
     Args:
-        log_path: the run's MCAP log.
+        log_path: the run's MCAP log (any name the file system allows: the result names it as
+            :func:`analysis.fsutil.fs_text`, see :func:`as_text`).
         sha256: the log's content hash when the caller has just computed it (not hashed again).
         template_path: the check-in template (parsed once per process).
         cache_dir: the ingest column cache folder, None for no cache.
         decoder: ``native`` (our ingest) or ``mcap-ros2`` (:func:`reference_fetch`, for
             benchmarks and cross-checks).
     """
+    return as_text(_process_run(log_path, sha256, template_path=template_path, cache_dir=cache_dir, decoder=decoder),
+                   log_path)
+
+
+def _process_run(log_path: str, sha256: str | None, *, template_path: str, cache_dir: str | None,
+                 decoder: str) -> RunResult:
     template = cached_template(template_path)
     path = Path(log_path)
     try:

@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 
 from analysis._version import __version__
 from analysis.errors import CheckinError
+from analysis.fsutil import fs_text
 
 Adder = Callable[[argparse.ArgumentParser], None]
 
@@ -178,7 +179,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(importlib.import_module(args._handler).main(args) or 0)
     except CheckinError as err:
-        print(f"checkin {args.command}: error: {err}", file=sys.stderr)
+        print(f"checkin {args.command}: error: {fs_text(str(err))}", file=sys.stderr)  # (a name's bytes as \\xNN)
         return EXIT_ERROR
     except KeyboardInterrupt:
         print(f"checkin {args.command}: interrupted", file=sys.stderr)

@@ -14,6 +14,7 @@ from typing import Any, Literal
 
 import orjson
 
+from analysis.fsutil import fs_text, texts
 from analysis.ingest import IngestError, open_log
 from analysis.ingest.info import describe, render_text
 
@@ -35,11 +36,11 @@ def main(args: argparse.Namespace) -> int:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # the damage is printed in full below
-                described.append(describe(open_log(path, cache_dir=cache), decode=not args.no_decode))
+                described.append(texts(describe(open_log(path, cache_dir=cache), decode=not args.no_decode)))  # any file name
         except IngestError as err:
             failed.append(str(err))
             if len(args.logs) > 1:
-                print(f"checkin info: error: {err}", file=sys.stderr)
+                print(f"checkin info: error: {fs_text(str(err))}", file=sys.stderr)
     if args.json:
         payload: Any = described if len(args.logs) > 1 else (described[0] if described else None)
         if payload is not None:

@@ -47,7 +47,7 @@ from analysis.contract.records import (
     RunRecord,
 )
 from analysis.errors import CheckinError
-from analysis.fsutil import atomic_write_bytes
+from analysis.fsutil import atomic_write_bytes, fs_text
 from analysis.project import Project, find_project
 from analysis.provenance import git_commit, now_iso, sha256_file, tool_version
 from analysis.schema.template import Template, load_template
@@ -175,11 +175,12 @@ def run_checkin(
         raise OrchestratorError(f"{origin} {where}: no files matching {template.runs.glob!r}")
     cache = None if cache_dir is False else project.cache if cache_dir in (None, True) else Path(str(cache_dir))
     files, duplicates = dedupe(fingerprint_all(found.logs))
-    notes = (*found.skipped, *duplicates)
+    notes = tuple(fs_text(n) for n in (*found.skipped, *duplicates))
     for note in notes:
         print(f"checkin: {note}", file=sys.stderr)
     work, said = _results(files, template, cache, jobs=jobs or os.cpu_count() or 1, scheduler=scheduler,
                           progress=progress, decoder=decoder)
+    said = tuple(fs_text(n) for n in said)
     for note in said:
         print(f"checkin: {note}", file=sys.stderr)
     notes = (*notes, *said)
@@ -228,12 +229,12 @@ def _results(files: Sequence[LogFile], template: Template, cache: Path | None, *
         if f.sha256 is None:
             results.append(failed_result(str(f.path), template, f.problem or "cannot be read"))
             continue
-        keys[str(f.path)] = key = result_key(f.sha256, base)
+        keys[fs_text(f.path)] = key = result_key(f.sha256, base)  # (a result names its log as text)
         hit = store.get(key)
         if hit is None:
             todo.append(f)
         else:
-            results.append(hit.moved_to(str(f.path)))  # same bytes, possibly moved
+            results.append(hit.moved_to(fs_text(f.path)))  # same bytes, possibly moved
     hits = len(results) - sum(1 for f in files if f.sha256 is None)
     checked = preflight(template, [f.path for f in todo], known_good=hits)  # before any work
     check_incumbent(template, [*(r.run.variant for r in results if r.run.status != "failed"),
@@ -244,7 +245,7 @@ def _results(files: Sequence[LogFile], template: Template, cache: Path | None, *
     for res in _compute(todo, template, cache, jobs=jobs, scheduler=scheduler, progress=progress, decoder=decoder):
         store.put(keys[res.run.log], res)
         results.append(res)
-    order = {str(f.path): i for i, f in enumerate(files)}
+    order = {fs_text(f.path): i for i, f in enumerate(files)}
     work = _Work(_dedupe_run_ids(sorted(results, key=lambda r: order[r.run.log])), keys, hits, len(todo))
     return work, checked.notes
 

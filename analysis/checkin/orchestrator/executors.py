@@ -26,6 +26,7 @@ from typing import Protocol
 
 from analysis.checkin.runwork import RunResult, failed_result
 from analysis.errors import CheckinError
+from analysis.fsutil import fs_text
 from analysis.schema.template import Template
 
 #: Tries of a run whose worker died, the first included.
@@ -65,8 +66,10 @@ def _died(job: Job, template: Template, why: str) -> RunResult:
 
 
 def _here(job: Job, result: RunResult) -> RunResult:
-    """The result under the path this process gave the job (workers got it absolute)."""
-    return result.moved_to(job.log) if result.run.log != job.log else result
+    """The result under the path this process gave the job (workers got it absolute), as text
+    (:func:`analysis.fsutil.fs_text`: what the result names it by)."""
+    log = fs_text(job.log)
+    return result.moved_to(log) if result.run.log != log else result
 
 
 # --- in this process -----------------------------------------------------------------

@@ -17,6 +17,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+from analysis.fsutil import fs_text
 from analysis.ingest import IngestError, check_magic
 from analysis.provenance import sha256_file
 
@@ -92,14 +93,25 @@ def fingerprint_all(paths: Sequence[Path], threads: int | None = None) -> list[L
 
 
 def dedupe(logs: Sequence[LogFile]) -> tuple[list[LogFile], list[str]]:
-    """``logs`` with every byte-identical copy after the first dropped, and one line per copy."""
+    """``logs`` with every byte-identical copy after the first dropped, and one line per copy.
+
+    A name holding bytes that are not UTF-8 is written as text with ``\\xNN`` escapes
+    (:func:`analysis.fsutil.fs_text`); a second file whose name reads as the same text (a name
+    holding those four characters literally) is skipped too, so each run names one file."""
     seen: dict[str, Path] = {}
+    names: dict[str, Path] = {}
     kept, said = [], []
     for log in logs:
         if log.sha256 is not None and log.sha256 in seen:
             said.append(f"{log.path}: skipped, byte-identical to {seen[log.sha256]} (sha256 {log.sha256[:12]}): "
                         "the same log counts as one run")
             continue
+        text = fs_text(log.path)
+        if text in names:
+            said.append(f"{text}: skipped, its name reads as the same text as {fs_text(names[text])}'s (one holds "
+                        "bytes that are not UTF-8, written as \\x escapes): rename one")
+            continue
+        names[text] = log.path
         if log.sha256 is not None:
             seen[log.sha256] = log.path
         kept.append(log)
