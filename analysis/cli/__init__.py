@@ -27,7 +27,7 @@ EXIT_CODES = """exit codes:
   1    done, but incomplete or failing: a run failed or a window was empty (check-in written and
        marked partial; --allow-partial accepts it), wiki-check found problems, a claim was
        rejected with --fail-on-reject, a metric stepped on the night with --fail-on-regression,
-       the history could not be appended
+       the history could not be appended, the nightly's report did not compile
   2    nothing done: bad input (one line names the file and what is wrong)
   130  interrupted"""
 

@@ -35,7 +35,7 @@ from analysis.errors import CheckinError
 from analysis.history.night import Appended, append, step_lines
 from analysis.project import Project, find_project
 from analysis.report.claims import REJECT, adjudicate
-from analysis.report.latex import ReportResult, write_report
+from analysis.report.latex import CompileError, ReportResult, write_report
 from analysis.report.placer import PlaceResult, place
 from analysis.report.wiki_check import Problem, check_wiki
 from analysis.resources import DEMO_TEMPLATE
@@ -110,12 +110,21 @@ def run_nightly(template: str | Path | None = None, *, logs: str | Path | None =
                          allow_partial=allow_partial, project=where)
     verdicts = adjudicate(result.checkin_dir)  # first, so the report shows the recorded verdicts
     history, history_error = _append_history(result.checkin_dir)  # before the report: its page 1 shows the steps
-    report = write_report(result.checkin_dir, pdf=pdf)
+    report = _write_report(result.checkin_dir, pdf)
     if result.manifest.partial:
         return NightlyResult(result, report, verdicts, None, check_wiki(wiki), history, history_error)
     placed = place(result.checkin_dir, wiki_dir=wiki)
     return NightlyResult(result, report, verdicts, placed, check_wiki(wiki, checkin_dir=result.checkin_dir),
                          history, history_error)
+
+
+def _write_report(checkin_dir: Path, pdf: bool) -> ReportResult:
+    """The report; a PDF that does not compile is said (exit 1) while the check-in, its verdicts
+    and the wiki go on: the compile error names pdflatex's own first error."""
+    try:
+        return write_report(checkin_dir, pdf=pdf)
+    except CompileError as err:
+        return ReportResult(err.failed_tex or checkin_dir, None, None, str(err))
 
 
 def _append_history(checkin_dir: Path) -> tuple[Appended | None, str | None]:
@@ -143,7 +152,10 @@ def main(args: argparse.Namespace) -> int:
     print()
     print(f"check-in:  {checkin.checkin_dir}")
     rep = nightly.report
-    print(f"report:    {rep.pdf_path or rep.tex_path}" + (f"  (PDF skipped: {rep.pdf_skipped_reason})" if rep.pdf_skipped_reason else ""))
+    if rep.pdf_error:
+        print(f"report:    {rep.tex_path}  (the PDF did not compile: see below)")
+    else:
+        print(f"report:    {rep.pdf_path or rep.tex_path}" + (f"  (PDF skipped: {rep.pdf_skipped_reason})" if rep.pdf_skipped_reason else ""))
     if nightly.placed is None:
         print(f"wiki:      not placed: the check-in is partial ({len(m.problems)} problem(s)); the wiki keeps its evidence")
     else:
@@ -151,6 +163,8 @@ def main(args: argparse.Namespace) -> int:
         for why in nightly.placed.skipped:
             print(f"  not placed (left as it was): {why}")
     failures = ["the check-in is partial"] if partial else []
+    if rep.pdf_error:
+        failures.append(f"the report did not compile: {rep.pdf_error}")
     failures += _report_history(nightly, args.fail_on_regression)
     if nightly.wiki_problems:
         print(f"wiki-check: {len(nightly.wiki_problems)} problem(s):", file=sys.stderr)

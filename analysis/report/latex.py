@@ -42,6 +42,7 @@ from analysis.report.claims import evaluate
 from analysis.report.distributions import distribution_figure, zooms
 from analysis.report.render import (
     TexSafe,
+    bounded,
     number_form,
     render,
     tex_change,
@@ -57,6 +58,10 @@ COMPILE_TIMEOUT_S = 180.0
 APPENDIX_COLUMNS = 12
 #: The deciding reason on page 1 is cut to this many characters (the claim's section has all).
 REASON_CHARS = 150
+#: A name (variant, claim id) is listed in full up to this many characters; the title printed
+#: up to :data:`TITLE_TEXT_LIMIT` (every other value up to render.TEX_TEXT_LIMIT).
+NAME_TEXT_LIMIT = 300
+TITLE_TEXT_LIMIT = 300
 #: -norc: no latexmkrc (perl) from the user's home or the folder is run
 LATEXMK = ("latexmk", "-norc", "-pdf", "-interaction=nonstopmode", "-halt-on-error", "-no-shell-escape",
            "report.tex")
@@ -70,11 +75,25 @@ class ReportError(CheckinError):
     """The report cannot be written or its PDF does not compile."""
 
 
+class CompileError(ReportError):
+    """report.tex was rendered but its PDF did not compile: ``failed_tex`` holds the source the
+    log (``log``) refers to; report.tex and report.pdf are left as they were."""
+
+    def __init__(self, message: str, failed_tex: Path | None = None, log: Path | None = None) -> None:
+        super().__init__(message)
+        self.failed_tex, self.log = failed_tex, log
+
+
 @dataclass(frozen=True)
 class ReportResult:
+    """What a report wrote: the .tex, the PDF (None when skipped or failed) and why not;
+    ``pdf_error`` is the failed compile's one line (:class:`CompileError`), for the nightly,
+    which goes on without the PDF."""
+
     tex_path: Path
     pdf_path: Path | None
     pdf_skipped_reason: str | None
+    pdf_error: str | None = None
 
 
 def report_dir(checkin: Checkin) -> Path:
@@ -106,7 +125,9 @@ class Names:
         return short
 
     def listing(self) -> list[dict[str, str]]:
-        return [{"short": s, "full": n} for n, s in self.long.items()]
+        """Each shortened name and its full form (a full form past :data:`NAME_TEXT_LIMIT` is cut
+        there and says its length: runs.json and the manifest hold it whole)."""
+        return [{"short": s, "full": bounded(n, NAME_TEXT_LIMIT)} for n, s in self.long.items()]
 
 
 def _variant_rows(checkin: Checkin, names: Names) -> list[dict[str, Any]]:
@@ -291,7 +312,7 @@ def build_context(checkin: Checkin, verdicts: Sequence[Verdict], recorded: bool,
     context: dict[str, Any] = {
         "experiment": checkin.experiment, "checkin_id": checkin.checkin_id, "day": m.date,
         "incumbent": names(checkin.incumbent), "started": m.started, "finished": m.finished,
-        "title": m.title or checkin.experiment, "description": m.description, "mission": _mission(checkin),
+        "title": bounded(m.title or checkin.experiment, TITLE_TEXT_LIMIT), "description": m.description, "mission": _mission(checkin),
         "variants": _variant_rows(checkin, names), "headline": headline_table,
         "appendix": _appendix(checkin, names), "figures": overlays, "headline_figure": headline,
         "claims": claims, "claims_recorded": recorded,
@@ -320,13 +341,21 @@ _NOFIG = _NoFigure()
 
 # --- compile --------------------------------------------------------------------------
 
+#: a TeX error line: ``!`` at the start, or after the page numbers TeX printed on that line
+#: (``[9]! Unable to read an entire line---bufsize=200000.``, on pdflatex's terminal only)
+_BANG = re.compile(r"^(?:\s*\[[^\]]*\]|\s*\([^()]*\)?)*\s*(! .*|!$)")
+
+
 def first_error(log_text: str) -> str:
-    """The first ``!`` line of a TeX log, with the ``l.<n>`` line that locates it when present."""
+    """The first ``!`` line of a TeX log (or terminal output), with the ``l.<n>`` line that
+    locates it when present."""
     lines = log_text.splitlines()
     for i, line in enumerate(lines):
-        if line.startswith("!"):
+        m = _BANG.match(line)
+        if m:
             where = next((x.strip() for x in lines[i + 1:i + 12] if re.match(r"^l\.\d+ ", x)), "")
-            return f"{line.strip()} ({where[:60]})" if where else line.strip()
+            bang = m.group(1).strip()
+            return f"{bang} ({where[:60]})" if where else bang
     return "no '!' line in the log"
 
 
@@ -399,12 +428,13 @@ def compile_pdf(tex_path: Path, assets: list[Path], *, timeout_s: float = COMPIL
         pdf = work / "report.pdf"
         if proc.returncode != 0 or not pdf.is_file():
             kept = tex_path.with_suffix(".log")
+            failed = tex_path.with_name("report.failed.tex") if tex is not None else tex_path
             with contextlib.suppress(OSError):
                 atomic_write_text(kept, log_text)
                 if tex is not None:  # the source the log's line numbers refer to
-                    atomic_write_text(tex_path.with_name("report.failed.tex"), tex)
-            raise ReportError(f"{tex_path}: PDF compile failed: {_compile_reason(log_text, output)} (log: {kept}); "
-                              "report.pdf not updated")
+                    atomic_write_text(failed, tex)
+            raise CompileError(f"{tex_path}: PDF compile failed: {_compile_reason(log_text, output)} (log: {kept}); "
+                               "report.pdf not updated", failed, kept)
         if tex is not None:
             atomic_write_text(tex_path, tex)
         try:
@@ -512,4 +542,4 @@ def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
         return ReportResult(tex_path, compile_pdf(tex_path, assets, tex=tex), None)
 
 
-__all__ = ["ReportError", "ReportResult", "compile_pdf", "first_error", "report_dir", "write_report"]
+__all__ = ["CompileError", "ReportError", "ReportResult", "compile_pdf", "first_error", "report_dir", "write_report"]

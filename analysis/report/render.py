@@ -122,6 +122,41 @@ def _escape_char(ch: str) -> str:
     return _accented(ch) or f"\\brevechar{{91}}U+{ord(ch):04X}\\brevechar{{93}}"
 
 
+#: Longest text one value prints in the .tex (a name, a title, a reason): a longer one is cut
+#: there and says how long it is in full (the check-in's JSON files keep every value whole).
+#: A 250,000-character variant name or a 900 kB title otherwise made a .tex line longer than
+#: pdflatex's buffer (200,000 characters), and every report failed to compile.
+TEX_TEXT_LIMIT = 2000
+#: Escaped pieces per line of the .tex: a long value continues on the next line after a ``%``
+#: (TeX drops the comment and the line end), so no line nears pdflatex's buffer, however many
+#: values a line of the template holds.
+_PIECES_PER_LINE = 400
+
+
+def bounded(text: str, limit: int = TEX_TEXT_LIMIT) -> str:
+    """``text`` when it has at most ``limit`` characters, else its first ``limit`` and how many
+    characters it has in all."""
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}\u2026 [{len(text):,} characters in all; the check-in's JSON files hold it whole]"
+
+
+def _lines(pieces: list[str]) -> str:
+    """The pieces joined, a ``%`` line end every :data:`_PIECES_PER_LINE` (never before a space:
+    TeX skips a line's leading spaces)."""
+    if len(pieces) <= _PIECES_PER_LINE:
+        return "".join(pieces)
+    out: list[str] = []
+    since = 0
+    for piece in pieces:
+        if since >= _PIECES_PER_LINE and piece != " ":
+            out.append("%\n")
+            since = 0
+        out.append(piece)
+        since += 1
+    return "".join(out)
+
+
 def tex_escape(value: Any, breaks: bool = True, long_run: int = _LONG_RUN, every: int = _BREAK_EVERY) -> str:
     """Escape any text for LaTeX body text; nothing in it is ever read as a command.
 
@@ -130,11 +165,13 @@ def tex_escape(value: Any, breaks: bool = True, long_run: int = _LONG_RUN, every
     composed), Greek and common symbols print as themselves; any other code point prints as
     ``[U+XXXX]``. A run of more than :data:`_LONG_RUN` characters without a space may break
     every :data:`_BREAK_EVERY` characters (unless ``breaks`` is false: a hash in a table);
-    ``long_run`` and ``every`` change those two for a narrow column's header.
+    ``long_run`` and ``every`` change those two for a narrow column's header. Text longer
+    than :data:`TEX_TEXT_LIMIT` characters is cut there (:func:`bounded`), and a long value
+    spans several lines of the .tex.
     """
-    pieces = [_escape_char(ch) for ch in str(value)]
+    pieces = [_escape_char(ch) for ch in bounded(str(value))]
     if len(pieces) <= long_run or not breaks:
-        return "".join(pieces)
+        return _lines(pieces)
     out: list[str] = []
     run: list[str] = []
 
@@ -155,7 +192,7 @@ def tex_escape(value: Any, breaks: bool = True, long_run: int = _LONG_RUN, every
         else:
             run.append(piece)
     flush()
-    return "".join(out)
+    return _lines(out)
 
 
 def _finalize(value: Any) -> str:

@@ -156,3 +156,102 @@ def test_fs_text_escapes_only_the_bytes_that_are_not_utf8() -> None:
     same = R("ok", ("x",), {"k": "v"})
     assert texts(same) is same
     assert texts(R(BAD, (BAD,), {BAD: BAD})) == R(SHOWN, (SHOWN,), {SHOWN: SHOWN})
+
+
+# --- the report: long names, pdflatex's real error, a compile that fails ----------------------
+
+needs_tex = pytest.mark.skipif(shutil.which("latexmk") is None, reason="no TeX engine")
+
+
+@needs_tex
+def test_finding_a_250000_character_variant_and_a_900_kb_title_compile_shortened_in_the_tex(
+        demo_logs: Path, tmp_path: Path, capsys) -> None:
+    """Finding: a 250,000-character variant name in a log's metadata (or a 900 kB title) made every
+    report fail ("PDF compile failed ... no '!' line", exit 2 after the check-in was written): a line
+    of the .tex past pdflatex's buffer. Now the .tex shortens every long value (the name's full form
+    listed up to 300 characters with its length, any value cut at 2,000) and no .tex line nears the
+    buffer; runs.json and the manifest keep the name and title whole; the PDF compiles."""
+    long_name, title = "v" * 250_000, "T" * 900_000
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    shutil.copy(demo_logs / "incumbent.mcap", logs / "incumbent.mcap")
+    copy_log(demo_logs / "low_onset.mcap", logs / "long.mcap", lambda name, values: {**values, "variant": long_name})
+    template = tmp_path / "t.yaml"
+    text = DEMO_TEMPLATE.read_text()
+    template.write_text(text.replace('title: "Demo inspection pass: nightly check-in"', f'title: "{title}"', 1))
+    folder = tmp_path / "out" / "run" / "checkin_AM0101"
+    assert cli_main(["run", str(template), "--logs", str(logs), "--out", str(folder), "--no-cache", "--jobs", "1"]) == 0
+    assert cli_main(["report", str(folder)]) == 0, capsys.readouterr().err
+    checkin = load_checkin(folder)
+    assert long_name in {r.variant for r in checkin.runs} and checkin.manifest.title == title
+    (report,) = (folder.parent / "reports").glob("run_*")
+    assert (report / "report.pdf").read_bytes()[:5] == b"%PDF-"
+    tex = (report / "report.tex").read_text()
+    from analysis.report.render import tex_escape
+
+    longest = max(map(len, tex.splitlines()))
+    assert longest < 20_000, longest
+    joined = tex.replace("\\allowbreak{}", "").replace("%\n", "")  # the break points and line ends TeX drops
+    assert "v" * 300 in joined and "T" * 300 in joined  # the listing of full names, the title
+    assert not ("v" * 301 in joined or "T" * 301 in joined)
+    for n in ("250,000", "900,000"):
+        marker = tex_escape(f"[{n} characters in all; the check-in's JSON files hold it whole]")
+        assert marker in tex, marker
+
+
+def test_first_error_finds_the_bang_after_page_numbers() -> None:
+    """pdflatex prints a line past its buffer on its terminal only, after the page numbers of the
+    line: ``[9]! Unable to read an entire line---bufsize=200000.``"""
+    from analysis.report.latex import first_error
+
+    assert first_error("Overfull\n[9]! Unable to read an entire line---bufsize=200000.\n") == \
+        "! Unable to read an entire line---bufsize=200000."
+    assert first_error("(./report.tex [1] [2]! Undefined control sequence.\nl.42 \\foo\n") == \
+        "! Undefined control sequence. (l.42 \\foo)"
+    assert first_error("a (parenthesis!) is not an error\n") == "no '!' line in the log"
+
+
+@needs_tex
+def test_finding_a_failed_compile_says_pdflatexs_real_error(tmp_path: Path) -> None:
+    """Finding: the compile of a .tex line past pdflatex's buffer failed with "no '!' line in the
+    log": the real error is only on pdflatex's terminal. It is quoted now."""
+    from analysis.report.latex import CompileError, compile_pdf
+
+    tex = tmp_path / "report.tex"
+    body = "\\documentclass{article}\\begin{document}\n" + "x" * 250_000 + "\n\\end{document}\n"
+    with pytest.raises(CompileError) as ei:
+        compile_pdf(tex, [], tex=body)
+    assert "PDF compile failed: ! Unable to read an entire line---bufsize=200000" in str(ei.value)
+    assert ei.value.failed_tex == tmp_path / "report.failed.tex" and ei.value.failed_tex.read_text() == body
+    assert not tex.exists() and not (tmp_path / "report.pdf").exists()
+
+
+@needs_tex
+def test_finding_a_report_that_cannot_compile_is_exit_1_with_the_checkin_verdicts_and_summary(
+        demo_logs: Path, tmp_path: Path, monkeypatch, capsys) -> None:
+    """Finding: a report that could not compile made the nightly exit 2 ("nothing done") after the
+    check-in, verdicts, ledgers and history were written, and its summary was never printed. Now
+    the nightly goes on: the summary is printed, the wiki placed, and it exits 1 naming
+    pdflatex's error; the check-in and its verdicts are kept."""
+    import analysis.report.render as render
+
+    broken = tmp_path / "templates"
+    shutil.copytree(render.TEMPLATES_DIR, broken)
+    page = broken / "report.tex.j2"
+    page.write_text(page.read_text().replace("\\begin{document}", "\\begin{document}\n\\undefinedbrevemacro", 1))
+    monkeypatch.setattr(render, "TEMPLATES_DIR", broken)
+    shutil.copytree(REPO_ROOT / "wiki", tmp_path / "wiki", ignore=shutil.ignore_patterns("assets", "pickplace.md"))
+    (tmp_path / "wiki" / "assets").mkdir()
+    monkeypatch.chdir(tmp_path)
+    code = cli_main(["nightly", "--logs", str(demo_logs), "--date", "2026-12-14", "--wiki", str(tmp_path / "wiki"),
+                     "--jobs", "1"])
+    out, err = capsys.readouterr()
+    assert code == 1, err
+    assert "Claims:" in out and "REJECT       low_onset_beats_incumbent" in out and "wiki-check: OK" in out
+    assert "the PDF did not compile" in out
+    said = [line for line in err.splitlines() if line.startswith("nightly: the report did not compile: ")]
+    assert len(said) == 1 and "! Undefined control sequence." in said[0] and "undefinedbrevemacro" in said[0]
+    (folder,) = (tmp_path / "logs" / "logs_Dec14_26" / "demo_inspection" / "run").glob("checkin_*")
+    assert load_checkin(folder).adjudication is not None
+    assert "low_onset_beats_incumbent" in (folder.parents[2] / "CLAIMS.md").read_text()
+    assert folder.name in (tmp_path / "wiki" / "onset_footgun.md").read_text()
