@@ -32,11 +32,13 @@ from analysis.cli.demo import ensure_logs, needs_logs, seed_wiki
 from analysis.cli.run import report_problems
 from analysis.contract.records import Verdict
 from analysis.errors import CheckinError
+from analysis.fsutil import confined
 from analysis.history.night import Appended, append, step_lines
+from analysis.history.store import confine as confine_history
 from analysis.project import Project, find_project
 from analysis.report.claims import REJECT, adjudicate
 from analysis.report.latex import CompileError, ReportResult, write_report
-from analysis.report.placer import PlaceResult, place
+from analysis.report.placer import LOCK_NAME, PlaceResult, place
 from analysis.report.wiki_check import Problem, check_wiki
 from analysis.resources import DEMO_TEMPLATE
 from analysis.schema.template import Template, load_template
@@ -65,13 +67,40 @@ def _writable(path: Path) -> bool:
     return False
 
 
+def _wiki_writable(wiki: Path) -> None:
+    """The wiki (or, when it is still to be seeded, the folder it goes in), its ``assets`` folder
+    and the placer's lock in it can be written, and ``assets`` stays inside the wiki: placing
+    the evidence is the nightly's last write, so a wiki it cannot write would fail it after the
+    check-in, the ledgers, the history and the report."""
+    if not wiki.exists():
+        if not _writable(wiki):
+            raise NightlyError(f"{wiki}: the wiki folder cannot be created (its parent cannot be written)")
+        return
+    if not wiki.is_dir():
+        raise NightlyError(f"{wiki}: the wiki is not a folder (pass --wiki DIR)")
+    assets = wiki / "assets"
+    if assets.exists() or assets.is_symlink():
+        confined(wiki, assets, "wiki assets folder")
+        if not assets.is_dir():
+            raise NightlyError(f"{assets}: a file is in the way of the wiki's assets folder")
+    for folder in (wiki, assets):
+        if folder.is_dir() and not os.access(folder, os.W_OK | os.X_OK):
+            raise NightlyError(f"{folder}: the wiki cannot be written (placing the evidence would fail after the "
+                               "check-in): make it writable, or pass --wiki DIR")
+    lock = assets / LOCK_NAME
+    if lock.exists() and not os.access(lock, os.W_OK):
+        raise NightlyError(f"{lock}: the wiki's lock cannot be written: make it writable, or pass --wiki DIR")
+
+
 def preconditions(template: Template, project: Project, *, logs: str | None, wiki: Path, pdf: bool) -> None:
     """Everything the nightly needs, checked before its first write.
 
     Raises:
         NightlyError: no logs and no campaign to generate them, no wiki folder (the demo's
-            nightly starts one from its own pages), no TeX engine for the PDF, or an output
-            root that cannot be written.
+            nightly starts one from its own pages), a wiki that cannot be written, no TeX
+            engine for the PDF, or an output root that cannot be written.
+        OutputError: a history path under the output root (its database, journal, lock or the
+            experiment's trend folder) is a symlink leaving it.
     """
     if logs is not None:
         if not find_logs(logs, template.runs.glob).logs:
@@ -81,12 +110,15 @@ def preconditions(template: Template, project: Project, *, logs: str | None, wik
                            f"{template.runs.glob!r} (and no demo_campaign to generate them)")
     if not wiki.is_dir() and not template.runs.demo_campaign:
         raise NightlyError(f"{wiki}: wiki folder not found (pass --wiki DIR)")
+    _wiki_writable(wiki)
     if pdf and shutil.which("latexmk") is None:
         raise NightlyError("no TeX engine (latexmk) on PATH for the PDF report: install TeX (scripts/bootstrap.sh "
                            "does) or pass --no-pdf")
-    for what, folder in (("output root", project.resolve(template.output_root)), ("project", project.root)):
+    root = project.resolve(template.output_root)
+    for what, folder in (("output root", root), ("project", project.root)):
         if not _writable(folder):
             raise NightlyError(f"{folder}: the {what} cannot be written")
+    confine_history(root, template.experiment)
 
 
 def run_nightly(template: str | Path | None = None, *, logs: str | Path | None = None, date: str | None = None,

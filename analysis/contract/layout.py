@@ -24,7 +24,7 @@ import os
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass
-from datetime import datetime
+from datetime import date, datetime
 from pathlib import Path
 
 #: ``checkin_PM0130`` or, for a second check-in in the same minute, ``checkin_PM0130-2``.
@@ -45,9 +45,28 @@ HISTORY_LOCK = ".history.lock"
 HISTORY_DIR = "history"
 
 
+#: The nights a check-in may belong to. Day folders name a night with a two-digit year
+#: (``logs_Dec14_26``), which is one night only within one century: a date outside this range
+#: (``--date 2126-12-01`` would land in 2026-12-01's folder and ledgers) is refused.
+FIRST_NIGHT = date(2000, 1, 1)
+LAST_NIGHT = date(2099, 12, 31)
+_MONTHS = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
+
+
+def night_in_range(day: date) -> bool:
+    """``day`` is a night the day folders can name (:data:`FIRST_NIGHT` .. :data:`LAST_NIGHT`)."""
+    return FIRST_NIGHT <= (day.date() if isinstance(day, datetime) else day) <= LAST_NIGHT
+
+
 def day_folder_name(when: datetime) -> str:
-    """``logs_Dec14_26`` for 14 December 2026."""
-    return f"logs_{when.strftime('%b')}{when.strftime('%d')}_{when.strftime('%y')}"
+    """``logs_Dec14_26`` for 14 December 2026 (English month names whatever the locale).
+
+    Raises:
+        ValueError: ``when`` is outside :data:`FIRST_NIGHT` .. :data:`LAST_NIGHT`.
+    """
+    if not night_in_range(when):
+        raise ValueError(f"{when.date()} is outside {FIRST_NIGHT}..{LAST_NIGHT}, the nights a day folder can name")
+    return f"logs_{_MONTHS[when.month - 1]}{when.day:02d}_{when.year % 100:02d}"
 
 
 def clock_slot(when: datetime) -> str:

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import contextlib
 import glob
+import hashlib
 import os
 import shutil
 import tempfile
@@ -49,9 +50,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from analysis.contract.folder import load_checkin
-from analysis.contract.layout import checkins_under, history_db, history_lock
+from analysis.contract.layout import checkins_under, history_db, history_figures_dir, history_lock
 from analysis.errors import CheckinError
-from analysis.fsutil import OutputError, clear_stale_temps, file_lock
+from analysis.fsutil import OutputError, clear_stale_temps, confined, file_lock
 from analysis.history.rows import CheckinRows, checkin_rows, folder_key
 
 if TYPE_CHECKING:
@@ -103,16 +104,42 @@ def _why(err: Exception) -> str:
 
 
 def fingerprint(folder: Path) -> str:
-    """Size and modification time of the files a check-in's rows come from: a new one means
-    the folder was rewritten (check-in again, adjudicated again) and its rows are reloaded."""
+    """The quick key of the files a check-in's rows come from: size, modification and change
+    times and inode of each. When it is the one stored, the folder is taken as unchanged
+    without reading it (a file's ctime moves on every write, even one that puts its size and
+    mtime back); when it is not, :func:`content_sha256` decides (see :func:`_changed`)."""
     parts = []
     for name in FINGERPRINTED:
         try:
             st = (folder / name).stat()
-            parts.append(f"{st.st_size}:{st.st_mtime_ns}:{st.st_ino}")
+            parts.append(f"{st.st_size}:{st.st_mtime_ns}:{st.st_ctime_ns}:{st.st_ino}")
         except OSError:
             parts.append("-")
     return "|".join(parts)
+
+
+def content_sha256(folder: Path) -> str:
+    """The sha256 of the bytes of the files a check-in's rows come from (each named, a missing
+    one marked), so an edit is found whatever the file's size and times say."""
+    h = hashlib.sha256()
+    for name in FINGERPRINTED:
+        h.update(name.encode() + b"\0")
+        try:
+            data = (folder / name).read_bytes()
+        except OSError:
+            h.update(b"-\0")
+            continue
+        h.update(f"{len(data)}\0".encode() + data)
+    return h.hexdigest()
+
+
+def _changed(stored: str | None, folder: Path, quick: str) -> str | None:
+    """None when the quick key is the one ``stored`` (the folder is unchanged), else the
+    fingerprint to store now: ``<quick key>#<content sha256>`` (:func:`_sync` reloads the
+    folder's rows only when the content sha256 differs from the stored one)."""
+    if stored is not None and stored.partition("#")[0] == quick:
+        return None
+    return f"{quick}#{content_sha256(folder)}"
 
 
 @dataclass
@@ -198,6 +225,23 @@ def _connect(path: Path, *, create: bool) -> duckdb.DuckDBPyConnection:
     return con
 
 
+def confine(root: Path, experiment: str | None = None) -> None:
+    """The history's paths under ``root`` stay inside it, like every other output: the database,
+    its journal and lock, and (given an experiment) its trend figures' folder. A symlink there
+    that leaves the root (even a dangling one, which DuckDB would create a database through) is
+    refused before anything is written.
+
+    Raises:
+        OutputError: one of them resolves outside the root.
+    """
+    db = history_db(root)
+    for path, what in ((db, "history database"), (Path(f"{db}.wal"), "history journal"),
+                       (history_lock(root), "history lock")):
+        confined(root, path, what)
+    if experiment is not None:
+        confined(root, history_figures_dir(root, experiment), "history figures folder")
+
+
 @contextlib.contextmanager
 def open_store(root: Path, *, sync: bool = True, create: bool = True,
                timeout_s: float = 600.0) -> Iterator[tuple[Store, SyncResult]]:
@@ -219,6 +263,7 @@ def open_store(root: Path, *, sync: bool = True, create: bool = True,
     root = Path(root)
     if not root.is_dir():
         raise HistoryError(f"{root}: output root not found (no check-ins here yet)")
+    confine(root)
     with file_lock(history_lock(root), timeout_s=timeout_s):
         path = history_db(root)
         _clear_stale(path)
@@ -267,18 +312,30 @@ def _sync(store: Store) -> SyncResult:
     con = store.con
     result = SyncResult()
     disk = {folder_key(store.root, f): f for f in checkins_under(store.root)}
-    prints = {key: fingerprint(folder) for key, folder in disk.items()}
     have: dict[str, str] = {}
     for key, fp in store.query("SELECT checkin_key, fingerprint FROM checkins UNION ALL "
                                "SELECT checkin_key, fingerprint FROM skipped"):
         have[key] = fp
-    stale = sorted(k for k, fp in have.items() if prints.get(k) != fp)
-    new = sorted(k for k, fp in prints.items() if have.get(k) != fp)
+    prints: dict[str, str] = {}  # folders to (re)load -> their new fingerprint
+    touched: dict[str, str] = {}  # times moved, bytes the same: only the stored key is renewed
+    for key, folder in disk.items():
+        fp = _changed(have.get(key), folder, fingerprint(folder))
+        if fp is None:
+            continue
+        if key in have and have[key].partition("#")[2] == fp.partition("#")[2]:
+            touched[key] = fp
+        else:
+            prints[key] = fp
+    stale = sorted(k for k in have if k not in disk or k in prints)
+    new = sorted(prints)
     result.checkins = len(disk)
-    if not stale and not new:
+    if not stale and not new and not touched:
         return result
     try:
         con.execute("BEGIN TRANSACTION")
+        for key, fp in touched.items():
+            for table in ("checkins", "skipped"):
+                con.execute(f"UPDATE {table} SET fingerprint = ? WHERE checkin_key = ?", [fp, key])
         if stale:
             con.register("gone", _key_table(stale))
             for table in PER_CHECKIN:
@@ -305,7 +362,7 @@ def _sync(store: Store) -> SyncResult:
         with contextlib.suppress(duckdb.Error):
             con.execute("ROLLBACK")
         raise HistoryError(f"{store.path}: cannot append to the history ({_why(err)}); {REBUILD_HINT}") from err
-    result.removed = [k for k in stale if k not in prints]
+    result.removed = [k for k in stale if k not in disk]
     return result
 
 
@@ -342,6 +399,7 @@ def rebuild(root: Path, *, timeout_s: float = 600.0) -> SyncResult:
     if not root.is_dir():
         raise HistoryError(f"{root}: output root not found (no check-ins here yet)")
     path = history_db(root)
+    confine(root)
     with file_lock(history_lock(root), timeout_s=timeout_s):
         _clear_stale(path)
         fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=root)

@@ -20,7 +20,7 @@ import numpy as np
 from analysis.contract.history import Step
 from analysis.contract.layout import history_figures_dir
 from analysis.contract.records import Json
-from analysis.fsutil import atomic_write_bytes, clear_stale_temps
+from analysis.fsutil import atomic_write_bytes, clear_stale_temps, confined
 from analysis.history import series
 from analysis.history.detect import RULE, Rule
 from analysis.history.series import History
@@ -94,6 +94,7 @@ def write_figures(rep: HistoryReport, root: Path) -> dict[str, Path]:
     """
     h = rep.history
     out = history_figures_dir(root, h.experiment)
+    confined(root, out, "history figures folder")  # a symlinked history/<experiment> never takes them elsewhere
     side = out / f"{FIGURE_NAME}.json"
     key = figure_key(rep)
     kept = _drawn(side, key)

@@ -255,3 +255,102 @@ def test_finding_a_report_that_cannot_compile_is_exit_1_with_the_checkin_verdict
     assert load_checkin(folder).adjudication is not None
     assert "low_onset_beats_incumbent" in (folder.parents[2] / "CLAIMS.md").read_text()
     assert folder.name in (tmp_path / "wiki" / "onset_footgun.md").read_text()
+
+
+# --- the nightly's preconditions, the history's paths, the dates -------------------------------
+
+def _tree(root: Path) -> dict[str, tuple[int, int]]:
+    """Every path below ``root`` with its size and mtime (what a stage that wrote nothing leaves)."""
+    return {str(p.relative_to(root)): (p.lstat().st_size, p.lstat().st_mtime_ns) for p in sorted(root.rglob("*"))}
+
+
+@pytest.fixture()
+def night_world(demo_logs: Path, tmp_path: Path, monkeypatch) -> Path:
+    """A folder to run the nightly in, with a copy of the wiki (its pages, no assets)."""
+    shutil.copytree(REPO_ROOT / "wiki", tmp_path / "wiki", ignore=shutil.ignore_patterns("assets", "pickplace.md"))
+    (tmp_path / "wiki" / "assets").mkdir()
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def test_finding_a_wiki_that_cannot_be_written_is_refused_before_the_first_write(night_world: Path, demo_logs: Path,
+                                                                               monkeypatch, capsys) -> None:
+    """Finding: with a wiki folder the user cannot write, the nightly checked in, adjudicated
+    (ledgers appended), appended the history and compiled the report, then failed placing with
+    exit 2 ("nothing done") and never printed its summary. The wiki's writability is now a
+    precondition: one line, exit 2, nothing written. (EACCES is faked: the suite may run as root.)"""
+    import errno
+    import tempfile
+
+    wiki = night_world / "wiki"
+    real_access, real_mkstemp = os.access, tempfile.mkstemp
+
+    def access(path, mode, *a, **k):
+        if Path(path).resolve() in (wiki.resolve(), (wiki / "assets").resolve()) and mode & os.W_OK:
+            return False
+        return real_access(path, mode, *a, **k)
+
+    def mkstemp(*a, **k):
+        if Path(k.get("dir") or ".").resolve() in (wiki.resolve(), (wiki / "assets").resolve()):
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(k.get("dir")))
+        return real_mkstemp(*a, **k)
+
+    monkeypatch.setattr(os, "access", access)
+    monkeypatch.setattr(tempfile, "mkstemp", mkstemp)
+    before = _tree(night_world)
+    code = cli_main(["nightly", "--logs", str(demo_logs), "--date", "2026-12-14", "--wiki", str(wiki), "--jobs", "1",
+                     "--no-pdf"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert err[0] == (f"checkin nightly: error: {wiki}: the wiki cannot be written (placing the evidence would fail "
+                      "after the check-in): make it writable, or pass --wiki DIR")
+    assert _tree(night_world) == before
+
+
+def test_finding_history_store_symlinked_outside_stops_the_nightly_before_any_write(night_world: Path, demo_logs: Path,
+                                                                                  tmp_path: Path, capsys) -> None:
+    """Finding (the history's paths): ``history.duckdb`` a symlink leaving the output root made the
+    nightly's append write a database elsewhere. The nightly now refuses it with its other
+    preconditions: one line, nothing written, nothing created where it points."""
+    root = night_world / "logs"
+    root.mkdir()
+    target = tmp_path / "elsewhere.duckdb"
+    (root / "history.duckdb").symlink_to(target)
+    before = _tree(night_world)
+    code = cli_main(["nightly", "--logs", str(demo_logs), "--date", "2026-12-14", "--wiki", str(night_world / "wiki"),
+                     "--jobs", "1", "--no-pdf"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "history database resolves to" in err[0] and "outside" in err[0], err
+    assert _tree(night_world) == before and not target.exists()
+
+
+@pytest.mark.parametrize("date", ["2126-12-01", "1926-12-01", "0001-01-01", "1999-12-31"])
+def test_finding_a_date_outside_the_century_is_refused_in_one_line(two_logs_copy: Path, tmp_path: Path, capsys,
+                                                                   date: str) -> None:
+    """Finding: day folders name a night with a two-digit year: ``--date 2126-12-01`` (or 1926-12-01)
+    landed in 2026-12-01's folder and appended to that night's CLAIMS.md while the history filed it
+    as 2126; ``--date 0001-01-01`` was recorded as "1-01-01", which the history then refused. The
+    folders keep their names (every existing night reads as it is) and a night outside
+    2000-01-01..2099-12-31 is refused in one line before anything is written."""
+    root = tmp_path / "project"
+    root.mkdir()
+    before = _tree(tmp_path)
+    code = cli_main(["run", str(DEMO_TEMPLATE), "--logs", str(two_logs_copy), "--date", date, "--no-cache", "--jobs", "1",
+                     "--project", str(root)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert err[0] == (f"checkin run: error: --date {date}: outside 2000-01-01..2099-12-31: day folders name a night "
+                      "logs_<Mon><DD>_<YY> (a two-digit year), one night only within this century")
+    assert _tree(tmp_path) == before
+
+
+def test_the_edges_of_the_century_name_their_own_folders() -> None:
+    from datetime import datetime
+
+    from analysis.contract.layout import day_folder_name
+
+    assert day_folder_name(datetime(2000, 1, 1)) == "logs_Jan01_00"
+    assert day_folder_name(datetime(2099, 12, 31)) == "logs_Dec31_99"
+    assert day_folder_name(datetime(2026, 12, 14)) == "logs_Dec14_26"  # today's names, unchanged
+    with pytest.raises(ValueError, match="outside 2000-01-01..2099-12-31"):
+        day_folder_name(datetime(2126, 12, 1))

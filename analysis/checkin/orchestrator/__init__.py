@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import os
+import re
 import sys
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -35,7 +36,7 @@ from analysis.checkin.orchestrator.overlays import draw_overlays
 from analysis.checkin.orchestrator.preflight import check_incumbent, preflight
 from analysis.checkin.recompute import check_model, config_of
 from analysis.checkin.runwork import RunResult, failed_result
-from analysis.contract.layout import CheckinPaths, ingest_cache
+from analysis.contract.layout import FIRST_NIGHT, LAST_NIGHT, CheckinPaths, ingest_cache, night_in_range
 from analysis.contract.records import (
     CacheUse,
     DistributionRecord,
@@ -70,14 +71,27 @@ class CheckinResult:
 
 
 def night(date: str | None) -> datetime:
-    """The night a check-in belongs to: ``YYYY-MM-DD`` at the current local time, or now."""
+    """The night a check-in belongs to: ``YYYY-MM-DD`` at the current local time, or now.
+
+    Raises:
+        OrchestratorError: not ``YYYY-MM-DD`` (four-digit year), or outside the nights a day
+            folder can name (:data:`analysis.contract.layout.FIRST_NIGHT` .. ``LAST_NIGHT``).
+    """
     now = datetime.now().astimezone()
     if not date:
+        if not night_in_range(now):
+            raise OrchestratorError(f"today ({now.date()}) is outside {FIRST_NIGHT}..{LAST_NIGHT}, the nights a day "
+                                    "folder can name: check the clock, or pass --date")
         return now
+    if not re.fullmatch(r"\d{4}-\d{2}-\d{2}", date):
+        raise OrchestratorError(f"--date {date!r}: expected YYYY-MM-DD")
     try:
         day = datetime.strptime(date, "%Y-%m-%d")
     except ValueError:
         raise OrchestratorError(f"--date {date!r}: expected YYYY-MM-DD") from None
+    if not night_in_range(day):
+        raise OrchestratorError(f"--date {date}: outside {FIRST_NIGHT}..{LAST_NIGHT}: day folders name a night "
+                                "logs_<Mon><DD>_<YY> (a two-digit year), one night only within this century")
     return now.replace(year=day.year, month=day.month, day=day.day)
 
 
