@@ -31,7 +31,8 @@ from analysis.report.render import fmt_number, md_environment, render
 BEGIN_RE = re.compile(r"^\s*<!--\s*evidence:begin\b(?P<attrs>.*?)-->\s*$")
 END_RE = re.compile(r"^\s*<!--\s*evidence:end\s*-->\s*$")
 PROVENANCE_RE = re.compile(r"<!--\s*evidence:provenance\b(?P<attrs>.*?)-->")
-FENCE_RE = re.compile(r"^\s*(```|~~~)")
+#: a fence line: three or more backticks or tildes, then the info string (CommonMark)
+FENCE_RE = re.compile(r"^\s*(?P<fence>`{3,}|~{3,})(?P<info>.*)$")
 ATTR_RE = re.compile(r"(?P<key>[A-Za-z_]+)=(?P<value>\S*)")
 KEYS = ("id", "figures", "metrics", "variants", "claims", "experiment")
 LIST_KEYS = ("figures", "metrics", "variants", "claims")
@@ -81,6 +82,71 @@ def check_name(name: str, where: str, what: str) -> str:
     return name
 
 
+@dataclass(frozen=True)
+class Fence:
+    """A fenced code block of a page: its opening line and closing line (None: never closed,
+    so the rest of the page is code), 1-based."""
+
+    begin: int
+    end: int | None
+
+
+def fences(text: str) -> list[Fence]:
+    """The fenced code blocks of ``text`` as CommonMark reads them: a fence opens with three or
+    more backticks or tildes and closes with a line of at least as many of the same character
+    and nothing else; a page that ends inside one is code to its end."""
+    out: list[Fence] = []
+    opened: tuple[int, str, int] | None = None
+    for n, line in enumerate(text.splitlines(), start=1):
+        m = FENCE_RE.match(line)
+        if m is None:
+            continue
+        fence, info = m.group("fence"), m.group("info")
+        if opened is None:
+            if not (fence[0] == "`" and "`" in info):  # (a backtick in the info string: not a fence)
+                opened = (n, fence[0], len(fence))
+        elif fence[0] == opened[1] and len(fence) >= opened[2] and not info.strip():
+            out.append(Fence(opened[0], n))
+            opened = None
+    if opened is not None:
+        out.append(Fence(opened[0], None))
+    return out
+
+
+def _fenced(text: str) -> set[int]:
+    """Every line inside a fence, the fence lines included."""
+    lines: set[int] = set()
+    total = text.count("\n") + 1
+    for f in fences(text):
+        lines.update(range(f.begin, (f.end if f.end is not None else total) + 1))
+    return lines
+
+
+def fence_problems(text: str) -> list[tuple[int, str, str]]:
+    """(line, kind, message) for the fences of a page that hide evidence: a fence never closed
+    (``unclosed-fence``: the rest of the page shows as code, so the evidence blocks below it are
+    neither read nor updated) and placed evidence inside a fence (``fenced-evidence``: a block
+    with its provenance line shown as code; markers without one are documentation)."""
+    out: list[tuple[int, str, str]] = []
+    lines = text.splitlines()
+    for f in fences(text):
+        end = f.end if f.end is not None else len(lines) + 1
+        if f.end is None:
+            out.append((f.begin, "unclosed-fence", "a code fence opened here is never closed: the rest of the page "
+                        "shows as code, and evidence blocks below it are not read (`checkin place` cannot update "
+                        "them); close it"))
+        inside = lines[f.begin:end - 1]
+        for i, line in enumerate(inside, start=f.begin + 1):
+            if BEGIN_RE.match(line):
+                rest = inside[i - f.begin:]
+                stop = next((j for j, x in enumerate(rest) if END_RE.match(x)), len(rest))
+                if any(PROVENANCE_RE.search(x) for x in rest[:stop]):
+                    out.append((i, "fenced-evidence", f"an evidence block with placed evidence is inside the code "
+                                f"fence opened at line {f.begin}: it shows as code and `checkin place` no longer "
+                                "updates it; close the fence above it"))
+    return out
+
+
 def parse_page(page: Path, text: str) -> list[Block]:
     """The evidence blocks of one page.
 
@@ -91,13 +157,10 @@ def parse_page(page: Path, text: str) -> list[Block]:
     blocks: list[Block] = []
     open_at: tuple[int, dict[str, str]] | None = None
     body: list[str] = []
-    in_fence = False
+    fenced = _fenced(text) if "``" in text or "~~" in text else set()
     ids: set[str] = set()
     for n, line in enumerate(text.splitlines(), start=1):
-        if open_at is None and FENCE_RE.match(line):
-            in_fence = not in_fence
-            continue
-        if in_fence:
+        if open_at is None and n in fenced:
             continue
         if (m := BEGIN_RE.match(line)):
             if open_at is not None:

@@ -34,6 +34,7 @@ from analysis.report.evidence import (
     Block,
     asset_name,
     check_name,
+    fence_problems,
     parse_page,
     provenance,
     render_body,
@@ -183,6 +184,7 @@ def place(checkin_dir: Path, *, wiki_dir: Path) -> PlaceResult:
         for page in wiki_pages(wiki):
             text = page.read_text(encoding="utf-8")
             blocks = parse_page(page, text)
+            result.skipped.extend(f"{page}:{line}: {message}" for line, _, message in fence_problems(text))
             bodies = {}
             for block in blocks:
                 if block.experiment and block.experiment != checkin.experiment:

@@ -15,6 +15,10 @@
 - ``stale-block``: a block placed from an older check-in than the newest one of the same
   experiment found beside it (``<logs>/logs_*/<experiment>/run/checkin_*/``), or from a
   check-in other than ``checkin_dir``;
+- ``unclosed-fence``: a code fence never closed (the rest of the page shows as code, so the
+  evidence blocks below it are neither read nor updated); ``fenced-evidence``: placed evidence
+  (a block with its provenance line) inside a code fence, shown as code and no longer updated
+  (markers in a fence without provenance are documentation);
 - ``orphan-asset``: a file in ``wiki/assets/`` that no page links; ``orphan-sidecar``: a
   provenance sidecar without its asset; ``no-provenance``: an asset without a sidecar;
   ``asset-modified``: an asset whose bytes differ from the sha256 its sidecar records.
@@ -30,7 +34,7 @@ from analysis.contract.folder import Checkin, load_checkin, parse_manifest, read
 from analysis.contract.layout import sibling_checkins
 from analysis.errors import CheckinError
 from analysis.provenance import sha256_file
-from analysis.report.evidence import Block, block_variants, expected_cells, parse_page, table_cells
+from analysis.report.evidence import Block, block_variants, expected_cells, fence_problems, fences, parse_page, table_cells
 from analysis.report.placer import LOCK_NAME, resolve_checkin_ref, wiki_pages
 
 LINK_RE = re.compile(r"!?\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
@@ -54,12 +58,9 @@ class Problem:
 
 def _links(text: str) -> list[tuple[int, str]]:
     out = []
-    in_fence = False
+    fenced = {n for f in fences(text) for n in range(f.begin, (f.end or text.count("\n") + 1) + 1)}
     for n, line in enumerate(text.splitlines(), start=1):
-        if line.lstrip().startswith(("```", "~~~")):
-            in_fence = not in_fence
-            continue
-        if in_fence:
+        if n in fenced:
             continue
         for m in LINK_RE.finditer(line):
             out.append((n, m.group(1)))
@@ -169,6 +170,7 @@ def check_wiki(wiki_dir: Path, *, checkin_dir: Path | None = None) -> list[Probl
             linked.add(resolved)
             if not resolved.exists():
                 problems.append(Problem("broken-link", page, line, f"link target {target} does not exist"))
+        problems += [Problem(kind, page, line, message) for line, kind, message in fence_problems(text)]
         for block in parse_page(page, text):
             if fixed is not None and block.experiment and block.experiment != fixed.experiment:
                 continue  # another experiment's evidence: its own nightly checks it

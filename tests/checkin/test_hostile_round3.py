@@ -354,3 +354,42 @@ def test_the_edges_of_the_century_name_their_own_folders() -> None:
     assert day_folder_name(datetime(2026, 12, 14)) == "logs_Dec14_26"  # today's names, unchanged
     with pytest.raises(ValueError, match="outside 2000-01-01..2099-12-31"):
         day_folder_name(datetime(2126, 12, 1))
+
+
+# --- evidence hidden by a stray fence -------------------------------------------------------------
+
+BLOCK = ("<!-- evidence:begin id=track metrics=pe_p99 variants=incumbent,low_onset -->\n"
+         "<!-- evidence:end -->\n")
+
+
+@pytest.mark.parametrize("fence", ["unclosed", "balanced by accident"])
+def test_finding_evidence_hidden_by_a_stray_fence_is_reported(two_logs_copy: Path, tmp_path: Path, capsys,
+                                                              fence: str) -> None:
+    """Finding: an unclosed code fence left above an evidence block turned the block into text:
+    ``place`` stopped updating it and ``wiki-check --checkin`` said OK while the page showed a
+    number the check-in does not have. Now wiki-check reports the fence (``unclosed-fence``), or
+    the placed evidence inside one (``fenced-evidence``, when a later fence closes it by accident),
+    and ``place`` says why it left the block."""
+    folder = tmp_path / "out" / "checkin_AM0101"
+    assert cli_main(["run", str(DEMO_TEMPLATE), "--logs", str(two_logs_copy), "--out", str(folder), "--no-cache",
+                     "--jobs", "1"]) == 0
+    wiki = tmp_path / "wiki"
+    (wiki / "assets").mkdir(parents=True)
+    page = wiki / "page.md"
+    page.write_text("# Tracking\n\n" + BLOCK)
+    assert cli_main(["place", str(folder), "--wiki", str(wiki)]) == 0
+    assert cli_main(["wiki-check", "--wiki", str(wiki), "--checkin", str(folder)]) == 0
+    placed = page.read_text()
+    shown = placed.split("| `pe_p99` | m | ")[1].split(" |")[0]
+    tampered = placed.replace(f"| `pe_p99` | m | {shown} |", "| `pe_p99` | m | 9.999 |")  # a number no check-in has
+    after = "\nSee the code:\n\n```python\nprint(1)\n```\n" if fence != "unclosed" else ""
+    page.write_text(tampered.replace("<!-- evidence:begin", "```\nleft open by an edit\n\n<!-- evidence:begin", 1) + after)
+    capsys.readouterr()
+    assert cli_main(["wiki-check", "--wiki", str(wiki), "--checkin", str(folder)]) == 1
+    out = capsys.readouterr()
+    kind = "unclosed-fence" if fence == "unclosed" else "fenced-evidence"
+    line = 3 if fence == "unclosed" else 6
+    assert f"{page}:{line}: {kind}: " in out.out + out.err, out
+    assert cli_main(["place", str(folder), "--wiki", str(wiki)]) == 0
+    said = capsys.readouterr().err
+    assert f"not placed (left as it was): {page}:{line}: " in said and "`checkin place`" in said, said
