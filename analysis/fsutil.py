@@ -86,7 +86,7 @@ def _escaped(m: re.Match[str]) -> str:
 def texts(obj: T) -> T:
     """``obj`` with every string in it passed through :func:`fs_text`: strings, tuples, lists,
     dicts (keys too) and frozen dataclasses, rebuilt only where something changed."""
-    return _texts(obj)  # type: ignore[no-any-return]
+    return _texts(obj)
 
 
 def _texts(obj: Any) -> Any:

@@ -17,7 +17,8 @@ from analysis.demo import pickplace
 from analysis.errors import CheckinError
 from analysis.fsutil import atomic_write_many
 from analysis.project import Project
-from analysis.report.evidence import cleared
+from analysis.report.evidence import cleared, parse_page, without_blocks
+from analysis.report.wiki_check import is_local, page_links
 from analysis.resources import DEMO_WIKI, shipped
 from analysis.schema.template import Template
 from analysis.yamlio import YamlError, load_yaml
@@ -76,11 +77,46 @@ def ensure_logs(template: Template, logs: str | None, project: Project, *, progr
         raise DemoError(f"{campaign}: the demo campaign wrote no logs into {out}")
 
 
-def seed_wiki(wiki: Path) -> None:
+def _linked(page: Path) -> list[Path]:
+    """The wiki pages ``page`` links to (local ``.md`` targets that exist)."""
+    out = []
+    for _, target in page_links(page.read_text(encoding="utf-8")):
+        rel = target.split("#", 1)[0]
+        if is_local(target) and rel.endswith(".md") and (page.parent / rel).is_file():
+            out.append((page.parent / rel).resolve())
+    return out
+
+
+def _seeded(experiment: str | None) -> dict[Path, str]:
+    """The demo's pages a new wiki starts with, and their text: every page when no experiment is
+    named; else the pages whose evidence blocks are all ``experiment``'s (or unrestricted) and
+    the pages they link to, with the blocks of other experiments taken out (those would stay
+    unplaced for good, failing every ``checkin wiki-check``); every block emptied."""
+    shipped = [p.resolve() for p in sorted(DEMO_WIKI.rglob("*.md")) if "assets" not in p.relative_to(DEMO_WIKI).parts]
+    texts = {p: p.read_text(encoding="utf-8") for p in shipped}
+    mine = {p for p in shipped if all(b.experiment in (None, experiment) for b in parse_page(p, texts[p]))}
+    chosen = set(shipped) if experiment is None else set(mine)
+    todo = list(chosen)
+    while todo:  # and what they link to, so no link of a seeded page is broken
+        for target in _linked(todo.pop()):
+            if target not in chosen:
+                chosen.add(target)
+                todo.append(target)
+    out = {}
+    for p in sorted(chosen):
+        foreign = {b.begin for b in parse_page(p, texts[p]) if b.experiment not in (None, experiment)}
+        text = without_blocks(p, texts[p], foreign) if experiment is not None and foreign else texts[p]
+        out[p] = cleared(p, text)
+    return out
+
+
+def seed_wiki(wiki: Path, experiment: str | None = None) -> None:
     """Copy the demo's wiki pages into a missing ``wiki``, their evidence blocks emptied and no
-    assets: the nightly places this project's own evidence into them."""
-    pages = [p for p in DEMO_WIKI.rglob("*.md") if "assets" not in p.relative_to(DEMO_WIKI).parts]
-    print(f"checkin: no wiki at {wiki}; starting it with the demo's {len(pages)} pages", file=sys.stderr)
-    atomic_write_many({wiki / p.relative_to(DEMO_WIKI): cleared(p, p.read_text(encoding="utf-8")).encode()
-                       for p in pages})
+    assets: the nightly places this project's own evidence into them. Given ``experiment`` (the
+    check-in's), only the pages of that experiment and those they link to (:func:`_seeded`)."""
+    pages = _seeded(experiment)
+    print(f"checkin: no wiki at {wiki}; starting it with the demo's {len(pages)} pages"
+          + (f" for {experiment}" if experiment else ""), file=sys.stderr)
+    root = DEMO_WIKI.resolve()
+    atomic_write_many({wiki / p.relative_to(root): text.encode() for p, text in pages.items()})
     (wiki / "assets").mkdir(exist_ok=True)

@@ -39,7 +39,7 @@ from analysis.project import Project, find_project
 from analysis.report.claims import REJECT, adjudicate
 from analysis.report.latex import CompileError, ReportResult, write_report
 from analysis.report.placer import LOCK_NAME, PlaceResult, place
-from analysis.report.wiki_check import Problem, check_wiki
+from analysis.report.wiki_check import Problem, blocking, check_wiki
 from analysis.resources import DEMO_TEMPLATE
 from analysis.schema.template import Template, load_template
 
@@ -135,7 +135,7 @@ def run_nightly(template: str | Path | None = None, *, logs: str | Path | None =
     night(date)  # a bad --date is an error now, not after the campaign was generated
     preconditions(spec, where, logs=logs_arg, wiki=wiki, pdf=pdf)
     if not wiki.is_dir():
-        seed_wiki(wiki)  # the demo's own pages (preconditions allow no other case)
+        seed_wiki(wiki, spec.experiment)  # the demo's own pages of this experiment (preconditions allow no other case)
     if needs_logs(spec, logs_arg, where):
         ensure_logs(spec, logs_arg, where, progress=progress)
     result = run_checkin(template_path, logs=logs, jobs=jobs, scheduler=scheduler, date=date, progress=progress,
@@ -198,13 +198,17 @@ def main(args: argparse.Namespace) -> int:
     if rep.pdf_error:
         failures.append(f"the report did not compile: {rep.pdf_error}")
     failures += _report_history(nightly, args.fail_on_regression)
-    if nightly.wiki_problems:
-        print(f"wiki-check: {len(nightly.wiki_problems)} problem(s):", file=sys.stderr)
-        for p in nightly.wiki_problems:
+    failing = blocking(nightly.wiki_problems)
+    if failing:
+        print(f"wiki-check: {len(failing)} problem(s):", file=sys.stderr)
+        for p in failing:
             print(f"  {p}", file=sys.stderr)
         failures.append("wiki-check found problems")
     else:
         print("wiki-check: OK")
+    for p in nightly.wiki_problems:
+        if not p.blocking:
+            print(f"  note: {p}")
     if rejected and args.fail_on_reject:
         failures.append("a claim was REJECTed (--fail-on-reject)")
     for why in failures:

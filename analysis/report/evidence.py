@@ -214,6 +214,16 @@ def replace_bodies(text: str, bodies: dict[int, str]) -> str:
     return "".join(out)
 
 
+def without_blocks(page: Path, text: str, drop: set[int]) -> str:
+    """``text`` with the blocks beginning at the lines ``drop`` removed, markers and body.
+
+    Raises:
+        EvidenceError: malformed markers (see :func:`parse_page`).
+    """
+    gone = {n for b in parse_page(page, text) if b.begin in drop for n in range(b.begin, b.end + 1)}
+    return "".join(line for n, line in enumerate(text.splitlines(keepends=True), start=1) if n not in gone)
+
+
 def cleared(page: Path, text: str) -> str:
     """``text`` with every evidence block emptied (unplaced), as a new wiki starts: evidence
     placed from another project's check-ins would name folders and assets this one lacks.

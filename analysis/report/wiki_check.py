@@ -5,7 +5,9 @@
 - ``broken-link``: a relative link or image in a page whose target does not exist
   (an asset that was never placed or was deleted);
 - ``unplaced``: an evidence block that was never filled (no provenance line);
-- ``missing-checkin``: the check-in a block names cannot be read;
+- ``missing-checkin``: the check-in a block names cannot be read, while its experiment has
+  check-ins under that output root; when it has none there (evidence placed on another
+  machine: a fresh clone's committed wiki), a ``not-checked`` note says so without failing;
 - ``stale-number``: a number in a block's table differs from the check-in's metrics (the one
   the block names, or ``checkin_dir`` when given), or the table's shape differs from what the
   block asks for. With ``checkin_dir``, blocks restricted to another experiment are not checked
@@ -31,7 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from analysis.contract.folder import Checkin, load_checkin, parse_manifest, read_json
-from analysis.contract.layout import sibling_checkins
+from analysis.contract.layout import in_dated_layout, sibling_checkins
 from analysis.errors import CheckinError
 from analysis.provenance import sha256_file
 from analysis.report.evidence import Block, block_variants, expected_cells, fence_problems, fences, parse_page, table_cells
@@ -46,17 +48,27 @@ class WikiCheckError(CheckinError):
 
 @dataclass(frozen=True)
 class Problem:
+    """One finding of the check; ``blocking`` False for a note that does not fail it
+    (``not-checked``: evidence placed on another machine, see :func:`check_wiki`)."""
+
     kind: str
     path: Path
     line: int | None
     message: str
+    blocking: bool = True
 
     def __str__(self) -> str:
         where = f"{self.path}:{self.line}" if self.line else str(self.path)
         return f"{where}: {self.kind}: {self.message}"
 
 
-def _links(text: str) -> list[tuple[int, str]]:
+def blocking(problems: list[Problem]) -> list[Problem]:
+    """The problems that fail the check (notes left out)."""
+    return [p for p in problems if p.blocking]
+
+
+def page_links(text: str) -> list[tuple[int, str]]:
+    """(line, target) of every link and image of a page outside its code fences."""
     out = []
     fenced = {n for f in fences(text) for n in range(f.begin, (f.end or text.count("\n") + 1) + 1)}
     for n, line in enumerate(text.splitlines(), start=1):
@@ -65,6 +77,11 @@ def _links(text: str) -> list[tuple[int, str]]:
         for m in LINK_RE.finditer(line):
             out.append((n, m.group(1)))
     return out
+
+
+def is_local(target: str) -> bool:
+    """A link to a file of the wiki (not a URL, not an anchor)."""
+    return _is_local(target)
 
 
 def _is_local(target: str) -> bool:
@@ -107,6 +124,12 @@ def _check_block(block: Block, wiki: Path, fixed: Checkin | None, cache: dict[Pa
                 cache[key] = str(err)
         loaded = cache[key]
         if isinstance(loaded, str):
+            if in_dated_layout(named) and not any(sibling_checkins(named)):
+                experiment = named.absolute().parents[1].name
+                return [Problem("not-checked", block.page, block.begin,
+                                f"block '{block.id}' was placed from {prov['checkin']}, and this machine has no check-in "
+                                f"of {experiment} under {named.absolute().parents[3]}: its numbers cannot be checked "
+                                f"here (the next check-in of {experiment} places and checks them)", blocking=False)]
             return [Problem("missing-checkin", block.page, block.begin, f"block '{block.id}': {loaded}")]
         checkin = loaded
         newest = _newest_sibling(checkin)
@@ -160,7 +183,7 @@ def check_wiki(wiki_dir: Path, *, checkin_dir: Path | None = None) -> list[Probl
     cache: dict[Path, Checkin | str] = {}
     for page in wiki_pages(wiki):
         text = page.read_text(encoding="utf-8")
-        for line, target in _links(text):
+        for line, target in page_links(text):
             if not _is_local(target):
                 continue
             rel = urllib.parse.unquote(target.split("#", 1)[0])

@@ -393,3 +393,70 @@ def test_finding_evidence_hidden_by_a_stray_fence_is_reported(two_logs_copy: Pat
     assert cli_main(["place", str(folder), "--wiki", str(wiki)]) == 0
     said = capsys.readouterr().err
     assert f"not placed (left as it was): {page}:{line}: " in said and "`checkin place`" in said, said
+
+
+# --- the seeded wiki, a fresh clone's committed wiki ------------------------------------------------
+
+def test_finding_a_seeded_wiki_holds_only_the_pages_of_the_experiment_checked_in(demo_logs: Path, tmp_path: Path,
+                                                                                capsys) -> None:
+    """Finding: a first nightly in a new folder seeded the wiki with every demo page, including the
+    pick-and-place example's page whose blocks this check-in never places: the nightly's own
+    wiki-check passed, a standalone ``checkin wiki-check`` right after failed ("never placed"). The
+    seed now holds the experiment's pages (and those they link to, other experiments' blocks
+    taken out): the standalone wiki-check right after passes."""
+    project = tmp_path / "project"
+    project.mkdir()
+    code = cli_main(["nightly", "--project", str(project), "--logs", str(demo_logs), "--date", "2026-12-14", "--jobs", "1",
+                     "--no-pdf"])
+    out = capsys.readouterr().out
+    assert code == 0 and "wiki-check: OK" in out, out
+    wiki = project / "wiki"
+    assert not (wiki / "pickplace.md").exists() and (wiki / "onset_footgun.md").is_file()
+    assert cli_main(["wiki-check", "--project", str(project)]) == 0, capsys.readouterr()
+    assert capsys.readouterr().out.strip().splitlines()[-1] == "wiki-check: OK"
+
+
+def test_a_pickplace_seed_keeps_the_pages_it_links_without_their_foreign_blocks(tmp_path: Path) -> None:
+    """The other demo's seed: its page and the concept pages it links to (their demo_inspection
+    blocks taken out, their prose kept), so no link is broken and no block stays unplaced."""
+    from analysis.cli.demo import seed_wiki
+    from analysis.report.evidence import parse_page
+    from analysis.report.wiki_check import check_wiki
+    from analysis.resources import DEMO_WIKI
+
+    seed_wiki(tmp_path / "wiki", "demo_pickplace")
+    pages = {p.name: p.read_text() for p in (tmp_path / "wiki").glob("*.md")}
+    assert "pickplace.md" in pages and "onset_footgun.md" in pages
+    blocks = {name: parse_page(Path(name), text) for name, text in pages.items()}
+    assert {b.experiment for bs in blocks.values() for b in bs} == {"demo_pickplace"}
+    shipped = (DEMO_WIKI / "onset_footgun.md").read_text()
+    assert pages["onset_footgun.md"].splitlines()[:20] == shipped.splitlines()[:20]  # its prose, as shipped
+    assert {p.kind for p in check_wiki(tmp_path / "wiki")} == {"unplaced"}  # only pickplace's own, until it runs
+
+
+def test_finding_a_fresh_clones_committed_wiki_passes_wiki_check_after_the_first_nightly(
+        demo_logs: Path, tmp_path: Path, capsys) -> None:
+    """Finding (a fresh clone): the committed wiki names check-in folders of another machine (the
+    pick-and-place blocks, which the demo's nightly never places), so ``checkin wiki-check`` after
+    the first ``./nightly.sh`` failed. Evidence whose experiment has no check-in on this machine
+    cannot be checked here: a note says so and the check passes; a missing check-in of an
+    experiment this machine checks in still fails."""
+    project = tmp_path / "clone"
+    project.mkdir()
+    shutil.copytree(REPO_ROOT / "wiki", project / "wiki", ignore=shutil.ignore_patterns(".lock"))
+    code = cli_main(["nightly", "--project", str(project), "--logs", str(demo_logs), "--date", "2026-12-14", "--jobs", "1",
+                     "--no-pdf"])
+    assert code == 0, capsys.readouterr()
+    capsys.readouterr()
+    assert cli_main(["wiki-check", "--project", str(project)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    notes = [line for line in out if line.startswith("note: ")]
+    assert notes and all("pickplace.md" in n and "not-checked" in n and "demo_pickplace" in n for n in notes), out
+    assert out[-1] == f"wiki-check: OK ({len(notes)} note(s) above)"
+    # a check-in of demo_pickplace on this machine makes the same blocks checkable again: then they fail
+    root = project / "logs" / "logs_Dec14_26"
+    (root / "demo_pickplace" / "run" / "checkin_AM0101").mkdir(parents=True)
+    shutil.copy(next((root / "demo_inspection" / "run").glob("checkin_*/manifest.json")),
+                root / "demo_pickplace" / "run" / "checkin_AM0101" / "manifest.json")
+    assert cli_main(["wiki-check", "--project", str(project)]) == 1
+    assert "missing-checkin" in capsys.readouterr().out
