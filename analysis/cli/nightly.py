@@ -2,11 +2,13 @@
 
 On a fresh clone with no logs it runs on the demo campaign (generated first): this is the
 README's main command. Every precondition (the template, the logs or a campaign to generate
-them, the wiki folder, the TeX engine) is checked before the first write. It ends with a
-summary (the metrics table, every verdict, where the PDF is) and exits 1 when the check-in is
-partial (a run failed, a window was empty; its evidence is then not placed in the wiki), when
-the wiki check finds a problem, or, with ``--fail-on-reject``, when a claim is REJECTed, so a
-nightly job can alert.
+them, the night's date, a wiki it can write, the TeX engine, a writable output root whose
+history paths stay inside it) is checked before the first write. It ends with a summary (the
+metrics table, every verdict, where the PDF is) and exits 1 when the check-in is partial (a run
+failed, a window was empty; its evidence is then not placed in the wiki), when the report's PDF
+does not compile (everything else is done: pdflatex's own error is said), when the wiki check
+finds a problem, or, with ``--fail-on-reject``, when a claim is REJECTed, so a nightly job can
+alert.
 
 After the adjudication the check-in is appended to its output root's history
 (:mod:`analysis.history`): the steps found on this night and the change since the previous

@@ -75,15 +75,6 @@ def test_finding_a_channel_refused_in_every_log_is_reported_with_its_real_cause(
                                  "than 10000 fields (Limits.max_schema_fields); not decoded")
 
 
-@pytest.fixture()
-def two_logs_copy(demo_logs: Path, tmp_path: Path) -> Path:
-    sub = tmp_path / "logs"
-    sub.mkdir()
-    for v in ("incumbent", "low_onset"):
-        shutil.copy(demo_logs / f"{v}.mcap", sub / f"{v}.mcap")
-    return sub
-
-
 # --- names that are not UTF-8 -----------------------------------------------------------------
 
 BAD = os.fsdecode(b"fl\xffoor")  # the name as Python holds it (a lone surrogate for the 0xff byte)
@@ -325,7 +316,7 @@ def test_finding_history_store_symlinked_outside_stops_the_nightly_before_any_wr
 
 
 @pytest.mark.parametrize("date", ["2126-12-01", "1926-12-01", "0001-01-01", "1999-12-31"])
-def test_finding_a_date_outside_the_century_is_refused_in_one_line(two_logs_copy: Path, tmp_path: Path, capsys,
+def test_finding_a_date_outside_the_century_is_refused_in_one_line(two_logs: Path, tmp_path: Path, capsys,
                                                                    date: str) -> None:
     """Finding: day folders name a night with a two-digit year: ``--date 2126-12-01`` (or 1926-12-01)
     landed in 2026-12-01's folder and appended to that night's CLAIMS.md while the history filed it
@@ -335,7 +326,7 @@ def test_finding_a_date_outside_the_century_is_refused_in_one_line(two_logs_copy
     root = tmp_path / "project"
     root.mkdir()
     before = _tree(tmp_path)
-    code = cli_main(["run", str(DEMO_TEMPLATE), "--logs", str(two_logs_copy), "--date", date, "--no-cache", "--jobs", "1",
+    code = cli_main(["run", str(DEMO_TEMPLATE), "--logs", str(two_logs), "--date", date, "--no-cache", "--jobs", "1",
                      "--project", str(root)])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1, err
@@ -363,7 +354,7 @@ BLOCK = ("<!-- evidence:begin id=track metrics=pe_p99 variants=incumbent,low_ons
 
 
 @pytest.mark.parametrize("fence", ["unclosed", "balanced by accident"])
-def test_finding_evidence_hidden_by_a_stray_fence_is_reported(two_logs_copy: Path, tmp_path: Path, capsys,
+def test_finding_evidence_hidden_by_a_stray_fence_is_reported(two_logs: Path, tmp_path: Path, capsys,
                                                               fence: str) -> None:
     """Finding: an unclosed code fence left above an evidence block turned the block into text:
     ``place`` stopped updating it and ``wiki-check --checkin`` said OK while the page showed a
@@ -371,7 +362,7 @@ def test_finding_evidence_hidden_by_a_stray_fence_is_reported(two_logs_copy: Pat
     the placed evidence inside one (``fenced-evidence``, when a later fence closes it by accident),
     and ``place`` says why it left the block."""
     folder = tmp_path / "out" / "checkin_AM0101"
-    assert cli_main(["run", str(DEMO_TEMPLATE), "--logs", str(two_logs_copy), "--out", str(folder), "--no-cache",
+    assert cli_main(["run", str(DEMO_TEMPLATE), "--logs", str(two_logs), "--out", str(folder), "--no-cache",
                      "--jobs", "1"]) == 0
     wiki = tmp_path / "wiki"
     (wiki / "assets").mkdir(parents=True)
