@@ -1,7 +1,7 @@
 """Hostile and unlucky inputs, round three (issue 25): the findings of the check-in.
 
 Each test names its finding and fails on the code before its fix (checked against 1c1e135).
-The reader's findings are tests/ingest/test_hostile_round3.py.
+The reader's findings are tests/ingest/test_schema_bounds.py.
 """
 from __future__ import annotations
 
