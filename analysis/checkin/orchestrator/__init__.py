@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import os
+import re
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -35,7 +36,7 @@ from analysis.checkin.orchestrator.overlays import draw_overlays
 from analysis.checkin.orchestrator.preflight import check_incumbent, preflight
 from analysis.checkin.recompute import check_model, config_of
 from analysis.checkin.runwork import RunResult, failed_result
-from analysis.contract.layout import CheckinPaths, ingest_cache
+from analysis.contract.layout import FIRST_NIGHT, LAST_NIGHT, CheckinPaths, ingest_cache, night_in_range
 from analysis.contract.records import (
     CacheUse,
     DistributionRecord,
@@ -47,7 +48,7 @@ from analysis.contract.records import (
     RunRecord,
 )
 from analysis.errors import CheckinError
-from analysis.fsutil import atomic_write_bytes
+from analysis.fsutil import atomic_write_bytes, fs_text
 from analysis.project import Project, find_project
 from analysis.provenance import git_commit, now_iso, sha256_file, tool_version
 from analysis.schema.template import Template, load_template
@@ -70,14 +71,27 @@ class CheckinResult:
 
 
 def night(date: str | None) -> datetime:
-    """The night a check-in belongs to: ``YYYY-MM-DD`` at the current local time, or now."""
+    """The night a check-in belongs to: ``YYYY-MM-DD`` at the current local time, or now.
+
+    Raises:
+        OrchestratorError: not ``YYYY-MM-DD`` (four-digit year), or outside the nights a day
+            folder can name (:data:`analysis.contract.layout.FIRST_NIGHT` .. ``LAST_NIGHT``).
+    """
     now = datetime.now().astimezone()
     if not date:
+        if not night_in_range(now):
+            raise OrchestratorError(f"today ({now.date()}) is outside {FIRST_NIGHT}..{LAST_NIGHT}, the nights a day "
+                                    "folder can name: check the clock, or pass --date")
         return now
+    if not re.fullmatch(r"\d{4}-\d{2}-\d{2}", date):
+        raise OrchestratorError(f"--date {date!r}: expected YYYY-MM-DD")
     try:
         day = datetime.strptime(date, "%Y-%m-%d")
     except ValueError:
         raise OrchestratorError(f"--date {date!r}: expected YYYY-MM-DD") from None
+    if not night_in_range(day):
+        raise OrchestratorError(f"--date {date}: outside {FIRST_NIGHT}..{LAST_NIGHT}: day folders name a night "
+                                "logs_<Mon><DD>_<YY> (a two-digit year), one night only within this century")
     return now.replace(year=day.year, month=day.month, day=day.day)
 
 
@@ -179,11 +193,12 @@ def run_checkin(
         raise OrchestratorError(f"{origin} {where}: no files matching {template.runs.glob!r}")
     cache = None if cache_dir is False else project.cache if cache_dir in (None, True) else Path(str(cache_dir))
     files, duplicates = dedupe(fingerprint_all(found.logs))
-    notes = (*found.skipped, *duplicates)
+    notes = tuple(fs_text(n) for n in (*found.skipped, *duplicates))
     for note in notes:
         print(f"checkin: {note}", file=sys.stderr)
     work, said = _results(files, template, cache, jobs=jobs or os.cpu_count() or 1, scheduler=scheduler,
                           progress=progress, decoder=decoder)
+    said = tuple(fs_text(n) for n in said)
     for note in said:
         print(f"checkin: {note}", file=sys.stderr)
     notes = (*notes, *said)
@@ -234,12 +249,12 @@ def _results(files: Sequence[LogFile], template: Template, cache: Path | None, *
         if f.sha256 is None:
             results.append(failed_result(str(f.path), template, f.problem or "cannot be read"))
             continue
-        keys[str(f.path)] = key = result_key(f.sha256, base)
+        keys[fs_text(f.path)] = key = result_key(f.sha256, base)  # (a result names its log as text)
         hit = store.get(key)
         if hit is None:
             todo.append(f)
         else:
-            results.append(hit.moved_to(str(f.path)))  # same bytes, possibly moved
+            results.append(hit.moved_to(fs_text(f.path)))  # same bytes, possibly moved
     hits = len(results) - sum(1 for f in files if f.sha256 is None)
     checked = preflight(template, [f.path for f in todo], known_good=hits)  # before any work
     check_incumbent(template, [*(r.run.variant for r in results if r.run.status != "failed"),
@@ -250,7 +265,7 @@ def _results(files: Sequence[LogFile], template: Template, cache: Path | None, *
     for res in _compute(todo, template, cache, jobs=jobs, scheduler=scheduler, progress=progress, decoder=decoder):
         store.put(keys[res.run.log], res)
         results.append(res)
-    order = {str(f.path): i for i, f in enumerate(files)}
+    order = {fs_text(f.path): i for i, f in enumerate(files)}
     work = _Work(_dedupe_run_ids(sorted(results, key=lambda r: order[r.run.log])), keys, hits, len(todo))
     return work, checked.notes
 
