@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 
 from analysis._version import __version__
 from analysis.errors import CheckinError
+from analysis.fsutil import fs_text
 
 Adder = Callable[[argparse.ArgumentParser], None]
 
@@ -27,7 +28,7 @@ EXIT_CODES = """exit codes:
        marked partial; --allow-partial accepts it), wiki-check found problems, a claim was
        rejected with --fail-on-reject, a metric stepped on the night with --fail-on-regression,
        the history could not be appended, info could not read some of its logs, place found no
-       evidence block for the check-in
+       evidence block for the check-in, the nightly's report did not compile
   2    nothing done: bad input (one line names the file and what is wrong)
   130  interrupted"""
 
@@ -200,7 +201,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(importlib.import_module(args._handler).main(args) or 0)
     except CheckinError as err:
-        print(f"checkin {args.command}: error: {err}", file=sys.stderr)
+        print(f"checkin {args.command}: error: {fs_text(str(err))}", file=sys.stderr)  # (a name's bytes as \\xNN)
         return EXIT_ERROR
     except KeyboardInterrupt:
         print(f"checkin {args.command}: interrupted", file=sys.stderr)
