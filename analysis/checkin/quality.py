@@ -1,8 +1,10 @@
-"""What a log's signals lack, as reasons a run is marked ``damaged`` for.
+"""What a log's signals lack, said as reasons of the run (not marks: ``damaged`` is for
+damaged bytes only).
 
 The per-run work (:func:`analysis.checkin.runwork.process_run`) computes metrics from whatever
 a log holds; this module says, one reason each, where that differs from a recorder's normal
-output, so a bad run is never reported as ``ok``:
+output, so nothing a number rests on goes unsaid. What it costs a number is that metric's
+coverage (:attr:`analysis.contract.records.MetricRecord.coverage`), low below its threshold:
 
 - a topic the template reads that has no messages at all (its signals are NaN throughout);
 - messages logged out of order, or several at one log time (the signals sort them, and keep
@@ -11,9 +13,9 @@ output, so a bad run is never reported as ``ok``:
 - clock samples where a signal had no source sample within tolerance (NaN there).
 
 Each check is a small function in :data:`CHECKS`; :func:`signal_problems` runs them all.
-:func:`signal_notes` says what a recorder's normal output may hold and the run is not marked
-for: elements selected by name that some messages lack (a gripper joint that appears later,
-an empty ``effort: []``), NaN in those messages.
+:func:`signal_notes` says what a recorder's normal output may hold: clock samples before a
+topic's first message or after its last, and elements selected by name that some messages
+lack (a gripper joint that appears later, an empty ``effort: []``), NaN in those messages.
 """
 from __future__ import annotations
 

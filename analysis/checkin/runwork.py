@@ -9,9 +9,12 @@ process pool or a dask.distributed worker, and its result can be cached by conte
 (:meth:`RunResult.to_dict`).
 
 A bad run never raises: its status is ``failed`` (nothing could be computed) or ``damaged``
-(computed from what the damaged log still holds, or from signals with holes: empty topics,
-out-of-order or repeated log times, NaN/inf, unaligned samples; see
-:mod:`analysis.checkin.quality`), with the reasons listed.
+(computed from what a log with damaged bytes still holds: ``Log.damage``), with the reasons
+listed. What an intact log's signals lack (empty topics, out-of-order or repeated log times,
+NaN/inf, clock samples without a source sample) is said in the reasons
+(:mod:`analysis.checkin.quality`) and weighs on each metric as its **coverage**: the fraction
+of its window's clock samples at which its signal had a value (:attr:`MetricRecord.coverage`),
+low below the metric's ``min_coverage``.
 """
 from __future__ import annotations
 
@@ -25,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from analysis.checkin.quality import signal_notes, signal_problems
-from analysis.checkin.signals import Signals, evaluate_signals, window_mask
+from analysis.checkin.signals import Signals, evaluate_signals, is_latched, window_mask
 from analysis.checkin.witness_check import check_witnesses
 from analysis.contract.records import (
     QUANTILE_LEVELS,
@@ -46,7 +49,7 @@ from analysis.schema.reducers import reduce
 from analysis.schema.template import MetricSpec, RunsSpec, Template, load_template
 
 #: Bump when what process_run computes changes: it keys the result cache.
-WORK_VERSION = "6"
+WORK_VERSION = "7"
 #: How the status of a metric record whose window selected nothing in its run begins.
 EMPTY_WINDOW = "empty window: "
 
@@ -204,17 +207,20 @@ def run_identity(metadata: Mapping[str, Mapping[str, str]], spec: RunsSpec, path
 # --- records -------------------------------------------------------------------------
 
 def _record(run: RunRecord, metric: MetricSpec, value: float | None, unit: str, n: int, n_nonfinite: int,
-            status: str) -> MetricRecord:
+            status: str, coverage: float | None = None) -> MetricRecord:
     return MetricRecord(run=run.run, variant=run.variant, seed=run.seed, regime=run.regime, metric=metric.name,
                         value=None if value is None or not np.isfinite(value) else float(value), unit=unit,
                         reducer=metric.reducer, params=dict(metric.params), signal=metric.signal, window=metric.window,
-                        n=int(n), n_nonfinite=int(n_nonfinite), status=status)
+                        n=int(n), n_nonfinite=int(n_nonfinite), status=status, coverage=coverage,
+                        min_coverage=metric.min_coverage)
 
 
-def _witness_record(run: RunRecord, metric: str, value: float, unit: str, n: int) -> MetricRecord:
+def _witness_record(run: RunRecord, metric: str, value: float, unit: str, n: int, coverage: float | None,
+                    min_coverage: float) -> MetricRecord:
     return MetricRecord(run=run.run, variant=run.variant, seed=run.seed, regime=run.regime, metric=metric,
                         value=None if not np.isfinite(value) else float(value), unit=unit, reducer="witness", params={},
-                        signal="q", window=None, n=int(n), n_nonfinite=0, status="ok")
+                        signal="q", window=None, n=int(n), n_nonfinite=0, status="ok", coverage=coverage,
+                        min_coverage=min_coverage)
 
 
 def _damage_record(d: Damage) -> DamageRecord:
@@ -298,10 +304,11 @@ def _read(path: Path, template: Template, cache_dir: str | None, decoder: str,
                     mission_id=ident.mission_id, log=str(path), sha256=sha256 or log.sha256, status="ok",
                     reasons=ident.reasons, identity=ident.source, spec_notes=notes, code_commit=ident.code_commit)
     try:
+        latched = {c.topic for c in log.channels if is_latched(c.metadata)}
         if decoder == "native":  # one pass over the chunks for every topic the template names
-            signals = evaluate_signals(template, log.arrays, source=str(path), read=log.read)
+            signals = evaluate_signals(template, log.arrays, source=str(path), read=log.read, latched=latched)
         else:
-            signals = evaluate_signals(template, reference_fetch(path), source=str(path))
+            signals = evaluate_signals(template, reference_fetch(path), source=str(path), latched=latched)
     except CheckinError as err:
         raise _Failed(run, log, str(err)) from err
     return log, run, signals
@@ -337,6 +344,24 @@ def _masks(template: Template, signals: Signals, where: str) -> dict[str, np.nda
     return masks
 
 
+def _has_value(values: np.ndarray) -> np.ndarray:
+    """Per clock sample: the signal has a value there (finite; text: not None)."""
+    if values.dtype == object:
+        return np.not_equal(values, None)
+    if values.dtype == bool:
+        return np.ones(len(values), bool)
+    v = values.astype(np.float64, copy=False)
+    return np.isfinite(v) if v.ndim == 1 else np.isfinite(v.reshape(len(v), -1)).all(axis=1)
+
+
+def coverage(values: np.ndarray, window: np.ndarray) -> float:
+    """The fraction of the window's clock samples at which ``values`` has a value (1.0 for a
+    signal logged on the clock without a hole; NaN logged, no source sample within tolerance,
+    before the topic's first message or after its last: no value)."""
+    n = int(np.count_nonzero(window))
+    return float(np.count_nonzero(_has_value(np.asarray(values)[window]))) / n if n else 0.0
+
+
 def _metric_records(template: Template, run: RunRecord, signals: Signals,
                     masks: Mapping[str, np.ndarray | CheckinError]) -> list[MetricRecord]:
     out = []
@@ -345,23 +370,24 @@ def _metric_records(template: Template, run: RunRecord, signals: Signals,
         if isinstance(window, CheckinError):
             out.append(_record(run, metric, None, metric.unit, 0, 0, f"{EMPTY_WINDOW}{window}"))
             continue
+        cov = coverage(signals.values[metric.signal], window)
         # before its topic's first message and after its last a signal has no data: not reduced
         edges = signals.edges.get(metric.signal)
         mask = window & ~edges if edges is not None else window
         if not mask.any():
             out.append(_record(run, metric, None, metric.unit, 0, 0,
                                f"{EMPTY_WINDOW}window '{metric.window}' holds no sample of signal "
-                               f"'{metric.signal}' (its topic has no message in the window)"))
+                               f"'{metric.signal}' (its topic has no message in the window)", cov))
             continue
         values = np.asarray(signals.values[metric.signal])[mask]
         try:
             red = reduce(metric.reducer, values, signals.t_s[mask], metric.params, signals.units.get(metric.signal, ""))
         except CheckinError as err:
             out.append(_record(run, metric, None, metric.unit, int(mask.sum()), 0,
-                               f"run {run.run}, window {metric.window}: {err}"))
+                               f"run {run.run}, window {metric.window}: {err}", cov))
             continue
         status = "ok" if red.n_nonfinite == 0 else f"{red.n_nonfinite} non-finite samples"
-        out.append(_record(run, metric, red.value, metric.unit or red.unit, red.n, red.n_nonfinite, status))
+        out.append(_record(run, metric, red.value, metric.unit or red.unit, red.n, red.n_nonfinite, status, cov))
     return out
 
 
@@ -380,7 +406,10 @@ def _witnesses(template: Template, run: RunRecord, signals: Signals,
     reasons = run.reasons
     if summary.flagged:
         reasons = (*reasons, "logged witnesses disagree with the physics: " + ", ".join(summary.flagged))
-    records = [_witness_record(run, name, value, unit, wc.n) for name, value, unit in wc.metrics]
+    n_window = int(np.count_nonzero(wmask)) if isinstance(wmask, np.ndarray) else len(signals.t_s)
+    cov = wc.n / n_window if n_window else 0.0
+    records = [_witness_record(run, name, value, unit, wc.n, cov, template.alignment.min_coverage)
+               for name, value, unit in wc.metrics]
     return replace(run, witness_check=summary, reasons=reasons), records
 
 
@@ -453,10 +482,10 @@ def process_run(log_path: str, sha256: str | None = None, *, template_path: str,
         records = tuple(replace(r, status="run failed") for r in result.records)
         return replace(result, records=records)
     run = replace(_with_damage(run, log), samples=int(len(signals.t_s)))  # a bad chunk is found when first read
-    problems = signal_problems(template, signals, log)  # empty topics, time order, NaN/inf, unaligned
-    if problems:
-        run = replace(run, reasons=(*run.reasons, *problems), status="damaged" if run.status == "ok" else run.status)
-    run = replace(run, reasons=(*run.reasons, *signal_notes(template, signals)))  # said, not marked
+    # what the intact bytes' signals lack is said, and weighs on each metric's coverage: damaged
+    # means damaged bytes only
+    notes = (*signal_problems(template, signals, log), *signal_notes(template, signals))
+    run = replace(run, reasons=(*run.reasons, *notes))
     masks = _masks(template, signals, f"{path} (run {run.run})")
     metric_records = _metric_records(template, run, signals, masks)
     run, witness_records = _witnesses(template, run, signals, masks)

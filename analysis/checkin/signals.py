@@ -20,6 +20,12 @@ Alignment rules (vectorized with ``np.searchsorted``):
   ``linear``: the nearest one) is further than the tolerance gives NaN and is counted in
   ``Signals.n_unaligned``.
 
+Which tolerance, and whether a signal is bounded at all, is :func:`alignment_rule`'s to say,
+one signal at a time (docs/template.md, "alignment"): a sampled signal's tolerance is a few of
+its own topic's median periods (:data:`TOLERANCE_PERIODS`), never another topic's; a state
+(text, bool, an 8- or 16-bit integer: phases, modes, flags) is held until it changes; a
+one-shot or latched topic is a constant. The template overrides each.
+
 Values come out float64; bool fields stay bool, unless some clock times are unaligned, in
 which case they become float64 1.0 / 0.0 / NaN (a bool cannot hold NaN). Strings (a
 std_msgs/String phase) align with ``previous`` or ``nearest`` only (never interpolated) and
@@ -27,8 +33,10 @@ stay strings, ``None`` where unaligned.
 """
 from __future__ import annotations
 
-from collections.abc import Callable
+import re
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -61,6 +69,7 @@ class Signals:
     than the clock, which is no data rather than a hole);
     ``n_missing[name]`` those whose source message lacked an element
     selected by name (NaN there), with ``missing_by_name[name]`` the messages lacking each name.
+    ``rules[name]`` is how a topic signal was aligned (:func:`alignment_rule`).
     """
 
     t_ns: np.ndarray
@@ -73,7 +82,118 @@ class Signals:
     n_messages: dict[str, int] = field(default_factory=dict)
     n_unaligned_edges: dict[str, int] = field(default_factory=dict)
     edges: dict[str, np.ndarray] = field(default_factory=dict)
+    rules: dict[str, AlignRule] = field(default_factory=dict)
     source: str = ""
+
+
+# --- the alignment rule ----------------------------------------------------------------
+
+#: A sampled signal's default tolerance in its own topic's median periods: one lost message
+#: (a gap of two periods) is bridged, two in a row are not.
+TOLERANCE_PERIODS = 3
+#: How a topic signal is put on the clock: ``sampled`` (the nearest / previous / interpolated
+#: sample, within a tolerance), ``state`` (the last value logged, held until it changes),
+#: ``constant`` (a one-shot or latched topic: its last value logged, from the clock's first time on).
+AlignKind = Literal["sampled", "state", "constant"]
+_NO_BOUND = np.iinfo(np.int64).max
+
+
+@dataclass(frozen=True)
+class AlignRule:
+    """How one topic signal is aligned, and why (``why``: one line, e.g. ``3 x its median
+    period 100 ms``)."""
+
+    kind: AlignKind
+    method: str
+    tolerance_ns: int | None     # None: no bound (a state held until it changes, a constant)
+    period_ns: int | None        # the topic's median period (None: fewer than two log times)
+    why: str
+
+    @property
+    def tolerance_s(self) -> float | None:
+        """The tolerance in seconds (None: no bound), as a template's ``tolerance_s`` writes it."""
+        return None if self.tolerance_ns is None else self.tolerance_ns * 1e-9
+
+
+def median_period_ns(t_src_ns: np.ndarray) -> int | None:
+    """The median of the positive differences of a topic's (sorted, distinct) log times; None
+    with fewer than two distinct times."""
+    t = np.unique(np.asarray(t_src_ns, dtype=np.int64))
+    return int(np.median(np.diff(t))) if t.size > 1 else None
+
+
+def is_state(values: np.ndarray) -> bool:
+    """A field that holds a state rather than a measurement: text, bool, or an integer of at
+    most 16 bits (ROS enums, modes and levels are uint8 / int8; a wider integer may be a
+    counter or encoder ticks, sampled like any number)."""
+    v = np.asarray(values)
+    if v.dtype == object or v.dtype == bool:
+        return True
+    return bool(np.issubdtype(v.dtype, np.integer) and v.dtype.itemsize <= 2)
+
+
+#: Channel metadata that says a topic is latched: ROS 2 transient-local durability (rosbag2's
+#: ``offered_qos_profiles``, numeric or by name), ROS 1's ``latching``.
+_LATCHED_QOS = re.compile(r"durability:\s*(1|transient_local)\b")
+
+
+def is_latched(channel_metadata: Mapping[str, str]) -> bool:
+    """The recorder marked the channel latched (see :data:`_LATCHED_QOS`)."""
+    if str(channel_metadata.get("latching", "")).strip() in ("1", "true", "True"):
+        return True
+    return bool(_LATCHED_QOS.search(str(channel_metadata.get("offered_qos_profiles", ""))))
+
+
+def _ms(ns: int) -> str:
+    return f"{ns * 1e-6:.4g} ms" if ns < 10_000_000_000 else f"{ns * 1e-9:.4g} s"
+
+
+def alignment_rule(t_src_ns: np.ndarray, *, state: bool = False, latched: bool = False, align: str | None = None,
+                   method: str = "previous", tolerance_s: float | None = None,
+                   default_tolerance_s: float | None = None, hold: bool | None = None) -> AlignRule:
+    """How a topic signal logged at ``t_src_ns`` is aligned on the clock: the one rule
+    (docs/template.md, "alignment"), first match wins.
+
+    1. ``tolerance_s`` (the signal's own): sampled, with that tolerance.
+    2. ``hold: true``: a state.
+    3. a latched topic, or a single log time (a one-shot topic): a constant, its last value
+       from the clock's first time on (unless ``hold: false``).
+    4. a ``state`` field (:func:`is_state`; unless ``hold: false``): held until it changes
+       (``previous`` unless the signal's ``align`` says otherwise), no bound.
+    5. ``default_tolerance_s`` (the template's ``alignment.tolerance_s``): sampled, with it.
+    6. sampled, within :data:`TOLERANCE_PERIODS` of the topic's own median period (0 with
+       fewer than two log times: only exact hits align).
+
+    Args:
+        t_src_ns: the topic's log (or stamp) times, any order.
+        state: the field holds a state (:func:`is_state` of its values).
+        latched: the channel is latched (:func:`is_latched` of its metadata).
+        align: the signal's own method, None when it names none.
+        method: the template's method (``alignment.method``), for sampled signals.
+        tolerance_s, default_tolerance_s, hold: the signal's ``tolerance_s``, the template's
+            ``alignment.tolerance_s``, the signal's ``hold`` (None where not written).
+
+    Returns:
+        The :class:`AlignRule`; ``tolerance_s`` is what to write into a template for it.
+    """
+    period = median_period_ns(t_src_ns)
+    sampled_method = align or method
+    if tolerance_s is not None:
+        return AlignRule("sampled", sampled_method, round(tolerance_s * 1e9), period, f"tolerance_s {tolerance_s:g} s")
+    if hold is True:
+        return AlignRule("state", align or "previous", None, period, "hold: true: held until it changes")
+    if hold is None and (latched or period is None):
+        why = "a latched topic" if latched else "a one-shot topic (one log time)"
+        return AlignRule("constant", "previous", None, period, f"{why}: a constant")
+    if hold is None and state:
+        return AlignRule("state", align or "previous", None, period, "a state: held until it changes")
+    if default_tolerance_s is not None:
+        return AlignRule("sampled", sampled_method, round(default_tolerance_s * 1e9), period,
+                         f"alignment.tolerance_s {default_tolerance_s:g} s")
+    if period is None:
+        return AlignRule("sampled", sampled_method, 0, None, "one log time: exact hits only")
+    return AlignRule("sampled", sampled_method, TOLERANCE_PERIODS * period, period,
+                     f"{TOLERANCE_PERIODS} x its median period {_ms(period)}")
 
 
 # --- alignment -------------------------------------------------------------------------
@@ -114,7 +234,7 @@ def _is_discrete(values: np.ndarray) -> bool:
 
 
 def align(t_src_ns: np.ndarray, values: np.ndarray, t_clock_ns: np.ndarray, method: str,
-          tolerance_ns: int) -> tuple[np.ndarray, int]:
+          tolerance_ns: int | None) -> tuple[np.ndarray, int]:
     """Resample ``values`` (sampled at ``t_src_ns``) at the clock times ``t_clock_ns``.
 
     Args:
@@ -122,7 +242,7 @@ def align(t_src_ns: np.ndarray, values: np.ndarray, t_clock_ns: np.ndarray, meth
         values: (n,) or (n, k) numbers or bools, one row per source time.
         t_clock_ns: the clock times, int64, ascending.
         method: ``previous``, ``nearest`` or ``linear``.
-        tolerance_ns: the largest distance to the chosen source sample, in ns.
+        tolerance_ns: the largest distance to the chosen source sample, in ns (None: no bound).
 
     Returns:
         ``(aligned, n_unaligned)``: rows at the clock times (float64 with NaN where unaligned,
@@ -136,8 +256,11 @@ def align(t_src_ns: np.ndarray, values: np.ndarray, t_clock_ns: np.ndarray, meth
 
 
 def align_mask(t_src_ns: np.ndarray, values: np.ndarray, t_clock_ns: np.ndarray, method: str,
-               tolerance_ns: int) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`align`, returning the boolean mask of unaligned clock times instead of their count."""
+               tolerance_ns: int | None, *, backfill: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`align`, returning the boolean mask of unaligned clock times instead of their count.
+
+    ``backfill``: clock times before the first source sample take that sample (a constant
+    holds from the clock's first time on)."""
     if method not in _METHODS:
         raise SignalError(f"unknown alignment method '{method}'; valid: {', '.join(_METHODS)}")
     t_src = np.asarray(t_src_ns)
@@ -163,7 +286,13 @@ def align_mask(t_src_ns: np.ndarray, values: np.ndarray, t_clock_ns: np.ndarray,
         out, dist = v, np.zeros(tc.size, np.int64)
     else:
         out, dist = _METHODS[method](t, v, tc)
-    bad = dist > tolerance_ns
+    if backfill:
+        first = tc < t[0]
+        if first.any():
+            out = out.copy()
+            out[first] = v[0]
+            dist = np.where(first, 0, dist)
+    bad = dist > (_NO_BOUND if tolerance_ns is None else tolerance_ns)
     if text:
         if bad.any():
             out = out.copy()
@@ -357,8 +486,16 @@ def _times(arrays: dict[str, np.ndarray], stamp: str | None) -> np.ndarray:
     return np.asarray(arrays[TIME_KEY], dtype=np.int64) if stamp is None else stamp_ns(arrays, stamp)
 
 
+def signal_rule(spec: SignalSpec, t_src_ns: np.ndarray, values: np.ndarray, template: Template, *,
+                latched: bool = False) -> AlignRule:
+    """:func:`alignment_rule` for one topic signal of ``template`` with its logged values."""
+    return alignment_rule(t_src_ns, state=is_state(values), latched=latched, align=spec.align,
+                          method=template.alignment.method, tolerance_s=spec.tolerance_s,
+                          default_tolerance_s=template.alignment.tolerance_s, hold=spec.hold)
+
+
 def _topic_signal(spec: SignalSpec, arrays: dict[str, np.ndarray], t_ns: np.ndarray, template: Template,
-                  sig: Signals) -> tuple[np.ndarray, np.ndarray]:
+                  sig: Signals, latched: bool) -> tuple[np.ndarray, np.ndarray]:
     """One topic signal's values on the clock, and the clock samples without a source sample.
 
     Raises:
@@ -367,18 +504,19 @@ def _topic_signal(spec: SignalSpec, arrays: dict[str, np.ndarray], t_ns: np.ndar
     _, field_ = spec.source
     got = field_values(arrays, field_, names=spec.names, select=spec.select, one=spec.select_one)
     t_src = _times(arrays, spec.time)
-    method = spec.align or template.alignment.method
-    tol_ns = round((template.alignment.tolerance_s if spec.tolerance_s is None else spec.tolerance_s) * 1e9)
-    values, unaligned = align_mask(t_src, got.values, t_ns, method, tol_ns)
+    rule = sig.rules[spec.name] = signal_rule(spec, t_src, got.values, template, latched=latched)
+    backfill = rule.kind == "constant"
+    values, unaligned = align_mask(t_src, got.values, t_ns, rule.method, rule.tolerance_ns, backfill=backfill)
     if got.missing is not None:
-        missing, _ = align_mask(t_src, got.missing, t_ns, method, tol_ns)
+        missing, _ = align_mask(t_src, got.missing, t_ns, rule.method, rule.tolerance_ns, backfill=backfill)
         sig.n_missing[spec.name] = int(np.count_nonzero(np.asarray(missing) == 1))
         sig.missing_by_name[spec.name] = dict(got.missing_by_name or {})
         sig.n_messages[spec.name] = int(len(t_src))
     return values, unaligned
 
 
-def evaluate_signals(template: Template, fetch: Fetch, *, source: str = "", read: ReadMany | None = None) -> Signals:
+def evaluate_signals(template: Template, fetch: Fetch, *, source: str = "", read: ReadMany | None = None,
+                     latched: Collection[str] = ()) -> Signals:
     """Build every signal of ``template`` from one log.
 
     Args:
@@ -387,6 +525,7 @@ def evaluate_signals(template: Template, fetch: Fetch, *, source: str = "", read
         source: names the log in errors (its path).
         read: optional ``(topics, {topic: fields}) -> {topic: arrays}`` (``Log.read``): all
             topics in one call (one pass over the log's chunks) instead of one fetch each.
+        latched: the topics the log's channels mark latched (:func:`is_latched`): constants.
 
     Returns:
         :class:`Signals` on the clock topic's log times.
@@ -413,7 +552,7 @@ def evaluate_signals(template: Template, fetch: Fetch, *, source: str = "", read
         if spec.kind == "topic":
             topic, field_ = spec.source
             try:
-                values, unaligned[name] = _topic_signal(spec, fetched[topic], t_ns, template, sig)
+                values, unaligned[name] = _topic_signal(spec, fetched[topic], t_ns, template, sig, topic in latched)
             except (SignalError, FieldError) as err:
                 raise SignalError(f"{source}: signal '{name}' (topic '{topic}', field '{field_}'): {err}") from None
         elif spec.kind == "witness":

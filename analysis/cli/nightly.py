@@ -107,7 +107,7 @@ def run_nightly(template: str | Path | None = None, *, logs: str | Path | None =
     if needs_logs(spec, logs_arg, where):
         ensure_logs(spec, logs_arg, where, progress=progress)
     result = run_checkin(template_path, logs=logs, jobs=jobs, scheduler=scheduler, date=date, progress=progress,
-                         allow_partial=allow_partial, project=where)
+                         allow_partial=allow_partial, project=where, claims=True)
     verdicts = adjudicate(result.checkin_dir)  # first, so the report shows the recorded verdicts
     history, history_error = _append_history(result.checkin_dir)  # before the report: its page 1 shows the steps
     report = write_report(result.checkin_dir, pdf=pdf)

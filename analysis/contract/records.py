@@ -11,7 +11,8 @@ Every file carries ``schema_version`` (:data:`SCHEMA_VERSION`). Version 1 is the
 before this contract existed (metrics.json and runs.json as bare JSON lists, one hard-wired
 regime column in every record); such a folder is refused with one line naming its version.
 Version 2 had no ``distributions.json`` and no figure captions, headline or zooms: it is read
-(:data:`READ_VERSIONS`) with none of them.
+(:data:`READ_VERSIONS`) with none of them. Version 3 had no coverage on metric records (read as
+not measured) and called a run ``damaged`` for holes in its signals too, not only for damaged bytes.
 """
 from __future__ import annotations
 
@@ -24,16 +25,18 @@ from typing import Any, Literal, TypeVar, cast
 from analysis.errors import CheckinError
 
 #: The check-in folder format written by this code.
-SCHEMA_VERSION = 3
-#: The formats this code reads (2: before distributions.json, read as having none).
-READ_VERSIONS = (2, 3)
+SCHEMA_VERSION = 4
+#: The formats this code reads (2: before distributions.json, read as having none; 3: before
+#: coverage, read as not measured).
+READ_VERSIONS = (2, 3, 4)
 #: The probability levels at which the per-run work sketches each metric's signal in its
 #: window (:class:`DistributionRecord`): every percent, and finer in both tails, so an ECDF
 #: drawn from them is within 1 % in probability and a p99 or p1 gate sits on a level.
 QUANTILE_LEVELS: tuple[float, ...] = tuple(sorted({i / 100 for i in range(101)}
                                                   | {0.001, 0.0025, 0.005, 0.995, 0.9975, 0.999}))
-#: What a run's status can be: computed from an intact log, from a damaged one (or from
-#: signals with holes), or not computed at all.
+#: What a run's status can be: computed from an intact log, from one with damaged bytes (data
+#: lost or in doubt: :class:`DamageRecord`), or not computed at all. Holes in an intact log's
+#: signals are not damage: they lower the coverage of the metrics they touch.
 RunStatus = Literal["ok", "damaged", "failed"]
 RUN_STATUSES: tuple[RunStatus, ...] = ("ok", "damaged", "failed")
 #: A JSON value (what ``params`` and reducer parameters hold).
@@ -158,6 +161,14 @@ def _num(value: float) -> float | None:
     return _finite_or_none(value)
 
 
+def _fraction(d: _Doc, key: str) -> float | None:
+    """An optional fraction in [0, 1] (absent or null: None)."""
+    value = d.opt_number(key)
+    if value is not None and not 0 <= value <= 1:
+        raise ContractError(f"{d.where}.{key}: expected a fraction in [0, 1], got {value!r}")
+    return value
+
+
 # --- a run ---------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -238,8 +249,9 @@ class RunRecord:
     """One run (one log) of a check-in: who it is, where it came from and how it went.
 
     ``regime`` holds exactly the template's ``runs.regime_keys`` (``"unknown"`` where the log
-    does not say, with a reason). ``status`` is ``ok``, ``damaged`` (computed from a damaged log
-    or from signals with holes; ``reasons`` say which) or ``failed`` (nothing computed).
+    does not say, with a reason). ``status`` is ``ok``, ``damaged`` (computed from a log with
+    damaged bytes: ``damage`` says where) or ``failed`` (nothing computed); ``reasons`` say why,
+    and what an ok run's signals lack (holes, NaN logged, empty topics: said, not marked).
     ``identity`` says whether variant and seed came from the log's metadata or its file name.
     ``code_commit`` is the commit of the code that flew the run, as its metadata record's
     ``git_commit`` says (None when it does not): the history names it when a metric steps.
@@ -293,6 +305,9 @@ class MetricRecord:
     window is empty, every sample was non-finite). ``n`` samples were reduced, ``n_nonfinite``
     of them NaN or infinite. ``params`` are the reducer's parameters as used (e.g. the floor of
     ``frac_below``), so a number never depends on the template text to be understood.
+    ``coverage`` is the fraction of the window's clock samples at which the signal had a value
+    (None: not measured, a folder before version 4, or a window that selected nothing);
+    ``min_coverage`` the threshold it was held to: below it the record is :attr:`low_coverage`.
     """
 
     run: str
@@ -309,6 +324,13 @@ class MetricRecord:
     n: int
     n_nonfinite: int
     status: str
+    coverage: float | None = None
+    min_coverage: float | None = None
+
+    @property
+    def low_coverage(self) -> bool:
+        """Fewer of the window's clock samples had a value than the metric asks for."""
+        return self.coverage is not None and self.min_coverage is not None and self.coverage < self.min_coverage
 
     @property
     def usable(self) -> bool:
@@ -320,7 +342,8 @@ class MetricRecord:
         return {"run": self.run, "variant": self.variant, "seed": self.seed, "regime": dict(self.regime),
                 "metric": self.metric, "value": _finite_or_none(self.value), "unit": self.unit, "reducer": self.reducer,
                 "params": dict(self.params), "signal": self.signal, "window": self.window, "n": self.n,
-                "n_nonfinite": self.n_nonfinite, "status": self.status}
+                "n_nonfinite": self.n_nonfinite, "status": self.status, "coverage": _finite_or_none(self.coverage),
+                "min_coverage": self.min_coverage}
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "record") -> MetricRecord:
@@ -328,7 +351,8 @@ class MetricRecord:
         return cls(run=d.text("run"), variant=d.text("variant"), seed=d.seed("seed"), regime=d.text_map("regime"),
                    metric=d.text("metric"), value=d.opt_number("value"), unit=d.text("unit"), reducer=d.text("reducer"),
                    params=d.mapping("params", {}), signal=d.text("signal"), window=d.opt_text("window"), n=d.integer("n"),
-                   n_nonfinite=d.integer("n_nonfinite"), status=d.text("status"))
+                   n_nonfinite=d.integer("n_nonfinite"), status=d.text("status"), coverage=_fraction(d, "coverage"),
+                   min_coverage=_fraction(d, "min_coverage"))
 
 
 # --- the manifest --------------------------------------------------------------------

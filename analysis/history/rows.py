@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from analysis.contract.folder import Checkin, better_directions
+from analysis.contract.headline import excluded_why
 from analysis.provenance import sha256_file
 
 
@@ -78,6 +79,8 @@ def checkin_rows(checkin: Checkin, key: str, fingerprint: str) -> CheckinRows:
         "unit": [x.unit for x in checkin.metrics],
         "status": [x.status for x in checkin.metrics],
         "n": [x.n for x in checkin.metrics],
+        # why the record is not in its variant's headline value (NULL: it is), the one rule
+        "excluded": [excluded_why(x, checkin.run(x.run)) for x in checkin.metrics],
     }
     verdicts: dict[str, list[Any]] = {k: [] for k in ("checkin_key", "adjudication_id", "time", "claim_id", "verdict",
                                                       "candidate", "incumbent", "regime", "reasons")}

@@ -2,10 +2,11 @@
 
 **The check-in of a night** is the last one to finish that night (the manifest's ``date``) of
 the experiment that is not partial; a check-in can be *pinned* (the nightly pins the one it
-just wrote, partial or not). **A variant's level on a night** is the mean over the usable
-values of its runs, the definition of :meth:`analysis.contract.folder.Checkin.mean` (here as
-DuckDB's compensated sum over the count), with the number of runs and their sample variance
-(the seed spread) beside it.
+just wrote, partial or not). **A variant's level on a night** is its headline value, the
+definition of :mod:`analysis.contract.headline` (here as DuckDB's compensated sum over the
+count of the records that rule keeps: the store holds why each other one is left out), with
+the number of runs it rests on, the variant's runs that night, and their sample variance (the
+seed spread) beside it.
 """
 from __future__ import annotations
 
@@ -46,8 +47,9 @@ class History:
     variants: list[str]
     units: dict[str, str]
     levels: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)
-    counts: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)
+    counts: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)      # runs the level rests on
     variances: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)
+    runs: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)        # the variant's runs that night
 
     @property
     def latest(self) -> Night:
@@ -163,10 +165,13 @@ def load(store: Store, experiment: str, *, metrics: Sequence[str] | None = None,
         inc = chosen[-1].incumbent
         wanted_v = ([inc] if inc in all_variants else []) + [v for v in all_variants if v != inc]
     cols = store.columns(
-        CHOSEN + f"""SELECT c.idx, m.variant, m.metric, count(m.value) AS n, fsum(m.value) / count(m.value) AS level,
-                           coalesce(var_samp(m.value), 'NaN'::DOUBLE) AS var
+        CHOSEN + f"""SELECT c.idx, m.variant, m.metric, count(*) FILTER (WHERE m.excluded IS NULL) AS n,
+                           coalesce(fsum(m.value) FILTER (WHERE m.excluded IS NULL)
+                                    / nullif(count(*) FILTER (WHERE m.excluded IS NULL), 0), 'NaN'::DOUBLE) AS level,
+                           coalesce(var_samp(m.value) FILTER (WHERE m.excluded IS NULL), 'NaN'::DOUBLE) AS var,
+                           count(*) AS n_runs
                     FROM metrics m JOIN chosen c USING (checkin_key)
-                    WHERE m.value IS NOT NULL AND m.metric IN ({_marks(wanted_m)}) AND m.variant IN ({_marks(wanted_v)})
+                    WHERE m.metric IN ({_marks(wanted_m)}) AND m.variant IN ({_marks(wanted_v)})
                     GROUP BY ALL""", [*params, *wanted_m, *wanted_v])
     hist = History(experiment=experiment, nights=chosen, metrics=wanted_m, variants=wanted_v,
                    units={m: units.get(m, "") for m in wanted_m})
@@ -176,11 +181,13 @@ def load(store: Store, experiment: str, *, metrics: Sequence[str] | None = None,
             hist.levels[v, m] = np.full(n, np.nan)
             hist.counts[v, m] = np.zeros(n, dtype=np.int64)
             hist.variances[v, m] = np.full(n, np.nan)
-    for i, v, m, k, level, var in zip(cols["idx"], cols["variant"], cols["metric"], cols["n"], cols["level"],
-                                      cols["var"], strict=True):
+            hist.runs[v, m] = np.zeros(n, dtype=np.int64)
+    for i, v, m, k, level, var, k_all in zip(cols["idx"], cols["variant"], cols["metric"], cols["n"], cols["level"],
+                                             cols["var"], cols["n_runs"], strict=True):
         hist.levels[v, m][i] = level
         hist.counts[v, m][i] = k
         hist.variances[v, m][i] = var
+        hist.runs[v, m][i] = k_all
     return hist
 
 

@@ -25,7 +25,8 @@ Tables (a check-in is ``checkin_key``: its folder relative to the root):
   commit from its metadata, status, the log's sha256);
 - ``params``: the runs' parameters (JSON), once per distinct set;
 - ``metrics``: one row per metric record (run, variant, seed, regime, metric, value (NULL when
-  not usable), unit, status, n);
+  not usable), unit, status, n, and why it is left out of its variant's headline value, NULL when
+  it is not: :func:`analysis.contract.headline.excluded_why`);
 - ``verdicts``: one row per claim verdict (adjudication id, time, claim, verdict, candidate,
   incumbent, regime, reasons);
 - ``skipped``: folders that could not be read (and why), so they are not retried until they change;
@@ -58,7 +59,7 @@ if TYPE_CHECKING:
     import duckdb
 
 #: Bump when the tables change: an older database is refused with the hint to rebuild it.
-STORE_VERSION = "1"
+STORE_VERSION = "2"
 
 TABLES: dict[str, str] = {
     "meta": "key VARCHAR, value VARCHAR",
@@ -70,7 +71,7 @@ TABLES: dict[str, str] = {
              "params_sha256 VARCHAR, code_commit VARCHAR, status VARCHAR, log_sha256 VARCHAR"),
     "params": "params_sha256 VARCHAR NOT NULL, params VARCHAR",
     "metrics": ("checkin_key VARCHAR NOT NULL, run VARCHAR, variant VARCHAR, seed VARCHAR, regime VARCHAR, "
-                "metric VARCHAR, value DOUBLE, unit VARCHAR, status VARCHAR, n BIGINT"),
+                "metric VARCHAR, value DOUBLE, unit VARCHAR, status VARCHAR, n BIGINT, excluded VARCHAR"),
     "verdicts": ("checkin_key VARCHAR NOT NULL, adjudication_id VARCHAR, time VARCHAR, claim_id VARCHAR, verdict VARCHAR, "
                  "candidate VARCHAR, incumbent VARCHAR, regime VARCHAR, reasons VARCHAR"),
     "skipped": "checkin_key VARCHAR NOT NULL, fingerprint VARCHAR, reason VARCHAR",
@@ -79,7 +80,7 @@ TABLES: dict[str, str] = {
 PER_CHECKIN = ("checkins", "runs", "metrics", "verdicts", "skipped")
 VIEW = """CREATE VIEW metric_records AS
 SELECT c.night, c.checkin_id, c.experiment, c.template_sha256, c.git_commit AS tool_commit, r.code_commit,
-       p.params, m.run, m.variant, m.seed, m.regime, m.metric, m.value, m.unit, m.status, m.checkin_key
+       p.params, m.run, m.variant, m.seed, m.regime, m.metric, m.value, m.unit, m.status, m.excluded, m.checkin_key
 FROM metrics m JOIN checkins c USING (checkin_key)
 LEFT JOIN runs r ON r.checkin_key = m.checkin_key AND r.run = m.run
 LEFT JOIN params p ON p.params_sha256 = r.params_sha256"""

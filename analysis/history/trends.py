@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.contract.headline import runs_mark, with_mark
 from analysis.contract.history import Step
 from analysis.contract.layout import history_figures_dir
 from analysis.contract.records import Json
@@ -140,7 +141,8 @@ def format_tables(rep: HistoryReport) -> str:
             cells = []
             for v, c in zip(h.variants, cols, strict=True):
                 mark = "*" if (v, m, n.night) in stepped else " "
-                cells.append((_num(float(h.levels[v, m][i])) + mark).rjust(c + 1))
+                weak = runs_mark(int(h.counts[v, m][i]), int(h.runs[v, m][i]))  # the headline's mark
+                cells.append((with_mark(_num(float(h.levels[v, m][i])), weak) + mark).rjust(c + 1))
             out.append("  ".join([n.night.ljust(width), *cells]).rstrip())
         for s in rep.steps:
             if s.metric == m:
@@ -172,7 +174,9 @@ def as_json(rep: HistoryReport) -> dict[str, Json]:
         "variants": h.variants, "incumbent": h.incumbent,
         "metrics": {m: {"unit": h.units.get(m, ""),
                         "values": {v: _finite(h.levels[v, m]) for v in h.variants},
-                        "runs": {v: [int(k) for k in h.counts[v, m]] for v in h.variants}} for m in h.metrics},
+                        "runs": {v: [int(k) for k in h.counts[v, m]] for v in h.variants},
+                        "excluded": {v: [int(a - k) for a, k in zip(h.runs[v, m], h.counts[v, m], strict=True)]
+                                     for v in h.variants}} for m in h.metrics},
         "steps": [s.to_dict() for s in rep.steps],
         "verdicts": rep.verdicts,
         "figures": {k: str(p) for k, p in rep.figures.items()},

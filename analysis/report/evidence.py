@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from analysis.contract.folder import SAFE_NAME_RE, Checkin
+from analysis.contract.headline import MARK_LEGEND, Headline, exclusion_note, with_mark
 from analysis.contract.records import Json, Verdict
 from analysis.errors import CheckinError
 from analysis.report.history_view import md_context
@@ -173,10 +174,18 @@ def block_variants(checkin: Checkin, block: Block) -> list[str]:
     return list(block.variants) if block.variants else checkin.variants
 
 
-def expected_cells(checkin: Checkin, block: Block) -> list[tuple[str, list[str]]]:
-    """The table the block shows: per metric, the formatted value per variant."""
+def block_headlines(checkin: Checkin, block: Block) -> list[list[Headline]]:
+    """Per metric of the block, each variant's headline value (:mod:`analysis.contract.headline`)."""
     variants = block_variants(checkin, block)
-    return [(m, [fmt_number(checkin.headline(v, m).value) for v in variants]) for m in block.metrics]
+    return [[checkin.headline(v, m) for v in variants] for m in block.metrics]
+
+
+def expected_cells(checkin: Checkin, block: Block) -> list[tuple[str, list[str]]]:
+    """The table the block shows: per metric, the formatted value per variant with its mark
+    (``0.0868 (2/3)``: a value resting on fewer than the variant's runs), so the wiki check
+    finds a stale mark as it finds a stale number."""
+    return [(m, [with_mark(fmt_number(h.value), h.mark) for h in heads])
+            for m, heads in zip(block.metrics, block_headlines(checkin, block), strict=True)]
 
 
 def provenance(checkin: Checkin, checkin_ref: str) -> dict[str, Json]:
@@ -197,10 +206,11 @@ def render_body(checkin: Checkin, block: Block, *, assets_rel: str, prov: dict[s
     figures = [{"name": f, "src": f"{assets_rel}/{asset_name(checkin.experiment, f)}"} for f in block.figures]
     rows = [{"metric": m, "unit": checkin.unit(m), "cells": cells} for m, cells in expected_cells(checkin, block)]
     several = [v for v in variants if len(checkin.runs_of(v)) > 1]
+    excluded = exclusion_note(h for heads in block_headlines(checkin, block) for h in heads)
     history = md_context(checkin, variants, block.metrics)  # evidence_history.md.j2 (issue 14)
     return render(md_environment(), "evidence_block.md.j2", block=block, figures=figures, rows=rows,
                   variants=variants, several=several, claims=[verdicts[c] for c in block.claims], prov=prov,
-                  history=history)
+                  history=history, excluded=excluded, legend=MARK_LEGEND)
 
 
 TABLE_ROW_RE = re.compile(r"^\|(.*)\|\s*$")

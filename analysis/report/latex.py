@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from analysis.contract.folder import Checkin, better_directions, load_checkin
+from analysis.contract.headline import MARK_LEGEND, Headline, exclusion_note
 from analysis.contract.layout import REPORT_LOCK
 from analysis.contract.records import GateResult, Verdict, WitnessSummary
 from analysis.errors import CheckinError
@@ -164,11 +165,14 @@ def _headline(checkin: Checkin, verdicts: Sequence[Verdict], names: Names) -> di
     inc = checkin.incumbent
     dirs = better_directions(checkin, verdicts)
     columns: list[dict[str, Any]] = []
+    heads: list[Headline] = []
     for m in metrics:
-        values = [checkin.headline(v, m).value for v in checkin.variants]
+        mine = [checkin.headline(v, m) for v in checkin.variants]
+        heads += mine
+        values = [h.value for h in mine]
         ref = checkin.headline(inc, m).value
         columns.append({"metric": m, "unit": checkin.unit(m), "direction": dirs.get(m),
-                        "values": tex_column(values),
+                        "values": tex_column(values), "marks": [h.mark for h in mine],
                         "changes": [None if v == inc else _coloured_change(x, ref, dirs.get(m))
                                     for v, x in zip(checkin.variants, values, strict=True)]})
     rows = []
@@ -176,8 +180,9 @@ def _headline(checkin: Checkin, verdicts: Sequence[Verdict], names: Names) -> di
         runs = checkin.runs_of(v)
         regime = sorted({", ".join(f"{k}={r.regime.get(k, 'unknown')}" for k in checkin.regime_keys) for r in runs})
         rows.append({"name": names(v), "incumbent": v == inc, "n": len(runs), "regime": "; ".join(regime),
-                     "cells": [{"value": c["values"][i], "change": c["changes"][i]} for c in columns]})
-    return {"columns": columns, "rows": rows}
+                     "cells": [{"value": c["values"][i], "mark": c["marks"][i], "change": c["changes"][i]}
+                               for c in columns]})
+    return {"columns": columns, "rows": rows, "excluded": exclusion_note(heads, names), "legend": MARK_LEGEND}
 
 
 def _appendix(checkin: Checkin, names: Names) -> list[dict[str, Any]]:
@@ -190,16 +195,15 @@ def _appendix(checkin: Checkin, names: Names) -> list[dict[str, Any]]:
         chunk = order[start:start + APPENDIX_COLUMNS]
         cols = []
         for m in chunk:
-            means = [checkin.mean(v, m) for v in checkin.variants]
-            sds = []
-            for v in checkin.variants:
-                vals = checkin.values(v, m)
-                sds.append(statistics.stdev(vals) if len(vals) > 1 else None)
+            heads = [checkin.headline(v, m) for v in checkin.variants]
+            means = [h.value for h in heads]
+            sds = [statistics.stdev(h.values) if len(h.values) > 1 else None for h in heads]
             form = number_form(means)
             cols.append({"metric": m, "unit": checkin.unit(m), "values": tex_column(means),
+                         "marks": [h.mark for h in heads],
                          "sds": [None if x is None else tex_number(x, form, 2) for x in sds]})
         rows = [{"name": names(v), "incumbent": v == checkin.incumbent, "n": len(checkin.runs_of(v)),
-                 "cells": [{"value": c["values"][i], "sd": c["sds"][i]} for c in cols]}
+                 "cells": [{"value": c["values"][i], "mark": c["marks"][i], "sd": c["sds"][i]} for c in cols]}
                 for i, v in enumerate(checkin.variants)]
         blocks.append({"columns": cols, "rows": rows})
     return blocks

@@ -46,6 +46,11 @@ def tolerance_check(value: Any) -> str | None:
     return None if value <= MAX_TOLERANCE_S else f"must be at most {MAX_TOLERANCE_S:g} s (log times are int64 nanoseconds), got {value:g}"
 
 
+def coverage_check(value: Any) -> str | None:
+    """A coverage threshold: a fraction in (0, 1]."""
+    return None if 0 < value <= 1 else f"must be a fraction in (0, 1] (of a window's clock samples), got {value}"
+
+
 def finite(value: Any) -> str | None:
     return None if math.isfinite(value) else f"must be a finite number, got {value}"
 

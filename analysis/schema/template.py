@@ -23,6 +23,7 @@ from analysis.schema.claims import ClaimScope, ClaimSpec, load_claims, parse_cla
 from analysis.schema.common import (
     TemplateError,
     check_mapping,
+    coverage_check,
     fail,
     finite,
     mapping_of,
@@ -56,7 +57,10 @@ WHOLE = "whole"
 #: Columns of every metric record (analysis.contract.records.MetricRecord): a regime key, which
 #: becomes a column of its own in metrics.csv/.parquet, cannot take one of these names.
 RECORD_COLUMNS = ("run", "variant", "seed", "metric", "value", "unit", "reducer", "params", "signal", "window",
-                  "n", "n_nonfinite", "status")
+                  "n", "n_nonfinite", "status", "coverage", "min_coverage")
+#: The template-wide coverage threshold (``alignment.min_coverage``): a metric whose window had a
+#: value at fewer of its clock samples than this fraction is low-coverage.
+DEFAULT_MIN_COVERAGE = 0.95
 
 # --- the parsed template ---------------------------------------------------------------
 
@@ -77,12 +81,15 @@ class RunsSpec:
 @dataclass(frozen=True)
 class AlignmentSpec:
     """The common time base: the clock topic's times (its log times, or the stamp field
-    ``time`` names), the default method and tolerance."""
+    ``time`` names), the default method, the template-wide tolerance (None: each signal's
+    own, from its topic's rate; :func:`analysis.checkin.signals.alignment_rule`) and the
+    coverage a metric needs (``min_coverage``)."""
 
     clock: str
     method: str
-    tolerance_s: float
+    tolerance_s: float | None = None
     time: str | None = None
+    min_coverage: float = DEFAULT_MIN_COVERAGE
 
 
 @dataclass(frozen=True)
@@ -101,8 +108,9 @@ class SignalSpec:
     field holding element names, e.g. JointState ``name``), ``select`` picks elements of
     ``field`` by name: one name gives (N,), a list (N, k); a name a message lacks is NaN there.
     ``time`` names a stamp field (``header.stamp``: sec + nanosec, or an integer in ns) whose
-    times replace the log times. ``align`` and ``tolerance_s`` override the alignment.
-    ``unit`` is resolved (a derived signal's from its inputs unless given).
+    times replace the log times. ``align``, ``tolerance_s`` and ``hold`` (true: a state held
+    until it changes; false: sampled, even a text or a one-shot topic) override the alignment
+    rule. ``unit`` is resolved (a derived signal's from its inputs unless given).
     """
 
     name: str
@@ -120,6 +128,7 @@ class SignalSpec:
     select_one: bool = False
     time: str | None = None
     witness: str | None = None
+    hold: bool | None = None
 
     @property
     def source(self) -> tuple[str, str]:
@@ -148,7 +157,8 @@ class MetricSpec:
     """One number per run: ``reducer`` over ``signal`` in ``window`` with ``params``.
 
     ``unit`` is the override from the template or the reducer's unit rule applied to the
-    signal's unit.
+    signal's unit. ``min_coverage`` is the metric's own threshold or the template's
+    (``alignment.min_coverage``).
     """
 
     name: str
@@ -159,6 +169,7 @@ class MetricSpec:
     unit: str
     description: str = ""
     direction: str | None = None
+    min_coverage: float = DEFAULT_MIN_COVERAGE
 
 
 @dataclass(frozen=True)
@@ -318,9 +329,11 @@ _RUNS = {
 _ALIGNMENT = {
     "clock": Field(str, required=True, check=printable, help="topic whose log times are the common time base"),
     "method": Field(str, default="previous", choices=ALIGN_METHODS),
-    "tolerance_s": Field(float, required=True, check=tolerance_check,
-                         help="a source sample further than this from the clock time gives NaN"),
+    "tolerance_s": Field(float, check=tolerance_check,
+                         help="one tolerance for every sampled signal (default: each its own, from its topic's rate)"),
     "time": Field(str, check=printable, help="the clock topic's stamp field (e.g. header.stamp) instead of log times"),
+    "min_coverage": Field(float, default=DEFAULT_MIN_COVERAGE, check=coverage_check,
+                          help="the fraction of a window's clock samples a metric needs a value at"),
 }
 
 #: The source keys of a signal: exactly one per signal (``field`` goes with ``topic``).
@@ -329,7 +342,7 @@ _SOURCES = ("topic", "diff", "norm", "versine", "column", "stack", "angle_betwee
 WITNESS_UNITS = {"p_c": "m", "s_min_J": "1", "cond_J": "1", "manipulability": "1", "reach": "m", "ee_position": "m",
                  "ee_quaternion": "", "s_min_G": "1", "cond_G": "1"}
 #: keys that only a topic signal can have
-_TOPIC_ONLY = ("field", "align", "tolerance_s", "names", "select", "time")
+_TOPIC_ONLY = ("field", "align", "tolerance_s", "hold", "names", "select", "time")
 _SIGNAL = {
     "topic": Field(str, check=printable),
     "field": Field(str, check=printable),
@@ -347,6 +360,7 @@ _SIGNAL = {
     "description": Field(str, default=""),
     "align": Field(str, choices=ALIGN_METHODS),
     "tolerance_s": Field(float, check=tolerance_check),
+    "hold": Field(bool, help="true: a state, held until it changes; false: sampled within a tolerance"),
 }
 
 _WINDOW = {
@@ -364,6 +378,7 @@ _METRIC = {
     "unit": Field(str),
     "description": Field(str, default=""),
     "direction": Field(str, choices=("lower", "higher"), help="which way is better (colours the report's changes)"),
+    "min_coverage": Field(float, check=coverage_check, help="this metric's coverage threshold (alignment.min_coverage)"),
 }
 
 _WITNESSES = {
@@ -419,7 +434,9 @@ def _runs(doc: YamlDoc, data: Any) -> RunsSpec:
 
 def _alignment(doc: YamlDoc, data: Any) -> AlignmentSpec:
     a = check_mapping(doc, ("alignment",), data, _ALIGNMENT)
-    return AlignmentSpec(clock=a["clock"], method=a["method"], tolerance_s=float(a["tolerance_s"]), time=a["time"])
+    return AlignmentSpec(clock=a["clock"], method=a["method"],
+                         tolerance_s=None if a["tolerance_s"] is None else float(a["tolerance_s"]), time=a["time"],
+                         min_coverage=float(a["min_coverage"]))
 
 
 def _signal_inputs(doc: YamlDoc, path: Path_, kind: str, raw: dict[str, Any]) -> tuple[tuple[str, ...], int | None]:
@@ -523,7 +540,7 @@ def _signals(doc: YamlDoc, data: Any, witness_inputs: tuple[str, ...] | None = N
                                unit=unit, align=s["align"],
                                tolerance_s=None if s["tolerance_s"] is None else float(s["tolerance_s"]),
                                description=s["description"], names=s["names"], select=select, select_one=one,
-                               time=s["time"], witness=s["witness"])
+                               time=s["time"], witness=s["witness"], hold=s["hold"])
     return out
 
 
@@ -640,7 +657,7 @@ def _window_values(doc: YamlDoc, path: Path_, values: list[Any]) -> tuple[float 
 
 
 def _metrics(doc: YamlDoc, data: Any, signals: Mapping[str, SignalSpec],
-             windows: Mapping[str, WindowSpec]) -> dict[str, MetricSpec]:
+             windows: Mapping[str, WindowSpec], min_coverage: float = DEFAULT_MIN_COVERAGE) -> dict[str, MetricSpec]:
     out: dict[str, MetricSpec] = {}
     for name, raw in mapping_of(doc, ("metrics",), data, "metric").items():
         path: Path_ = ("metrics", name)
@@ -664,7 +681,8 @@ def _metrics(doc: YamlDoc, data: Any, signals: Mapping[str, SignalSpec],
             raise fail(doc, path, str(err)) from None
         unit = m["unit"] if m["unit"] is not None else reducer.unit_rule(signals[signal].unit)
         out[name] = MetricSpec(name=name, reducer=reducer.name, signal=signal, window=window, params=params,
-                               unit=unit, description=m["description"], direction=m["direction"])
+                               unit=unit, description=m["description"], direction=m["direction"],
+                               min_coverage=min_coverage if m["min_coverage"] is None else float(m["min_coverage"]))
     return out
 
 
@@ -787,7 +805,7 @@ def load_template(path: str | Path, *, claims_file: str | Path | None = None) ->
     alignment = _alignment(doc, top["alignment"])
     signals = _signals(doc, top["signals"], _witness_inputs(top["witnesses"]))
     windows = _windows(doc, top["windows"], signals)
-    metrics = _metrics(doc, top["metrics"], signals, windows)
+    metrics = _metrics(doc, top["metrics"], signals, windows, alignment.min_coverage)
     witnesses = None if top["witnesses"] is None else _witnesses(doc, top["witnesses"], signals, windows)
     figures = _figures(doc, top["figures"], signals, windows)
     root, summary = _outputs(doc, top["outputs"], metrics)

@@ -22,7 +22,9 @@ runs:
 alignment:
   clock: /breve/state                 # the control-rate state is the common time base
   method: previous                    # a value holds until the next sample
-  tolerance_s: 0.015
+  # no tolerance_s: each signal's own is 3 of its topic's median periods; states (the phase) are
+  # held until they change; min_coverage (default 0.95): the fraction of a window's clock samples
+  # a metric needs a value at
 
 signals:
   # logged configuration, for recomputing the witnesses with Pinocchio
@@ -57,8 +59,8 @@ signals:
   lambda_J:     {topic: /breve/witness, field: lambda_j, unit: "1"}
   lambda_G:     {topic: /breve/witness, field: lambda_g, unit: "1"}
   tier:         {topic: /breve/witness, field: tier, unit: "1"}
-  # the mission phase is published at 10 Hz and on change: hold it
-  phase:        {topic: /breve/mission/phase, field: phase, align: previous, tolerance_s: 0.25, unit: "1"}
+  # the mission phase (an enum, uint8) is published at 10 Hz and on change: a state, held until it changes
+  phase:        {topic: /breve/mission/phase, field: phase, unit: "1"}
 
 windows:
   operational: {signal: phase, equals: 1}

@@ -24,7 +24,8 @@ alignment:
   # answered, so at a tick the last joint state logged ("previous") is the one it acted on
   clock: /controller/s_min
   method: previous
-  tolerance_s: 0.015
+  # no tolerance_s: each signal's own is 3 of its topic's median periods (the 100 Hz topics: 30 ms);
+  # the task phase (text) is a state, held until it changes
 
 signals:
   # joints by name (ROS promises no order); the fingers join the message at 3 s: NaN before
@@ -48,7 +49,7 @@ signals:
   damping:     {topic: /controller/damping, field: data, unit: "1"}
   margin:      {topic: /controller/joint_limit_margin, field: data, unit: rad, description: "distance of the nearest arm joint to its limit"}
   effort:      {topic: /controller/effort_norm, field: data, unit: N m}
-  phase:       {topic: /task_phase, field: data, align: previous, tolerance_s: 0.25}   # approach / grasp / place
+  phase:       {topic: /task_phase, field: data}   # approach / grasp / place: a state
 
 windows:
   place: {signal: phase, equals: place}

@@ -47,9 +47,9 @@ def test_nightly_decides_reports_and_places(workdir: Path, demo_logs: Path, caps
 
 
 def test_fail_on_reject_exits_nonzero_for_nightly_jobs(workdir: Path, demo_logs: Path, tmp_path: Path, capsys) -> None:
-    logs = tmp_path / "two"
+    logs = tmp_path / "four"
     logs.mkdir()
-    for v in ("incumbent", "low_onset"):
+    for v in ("incumbent", "low_onset", "incumbent_off", "low_onset_off"):  # every variant a claim names
         shutil.copy(demo_logs / f"{v}.mcap", logs)
     code = cli_main(["nightly", "--logs", str(logs), "--wiki", str(workdir / "wiki"), "--no-pdf", "--fail-on-reject",
                      "--jobs", "1"])

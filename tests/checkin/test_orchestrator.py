@@ -82,7 +82,7 @@ def test_check_in_folder_holds_the_contract(checkin, demo_logs: Path) -> None:
     _, result = checkin
     folder = result.checkin_dir
     doc = json.loads((folder / "metrics.json").read_text())
-    assert doc["schema_version"] == SCHEMA_VERSION == 3 and doc["regime_keys"] == ["targeting"]
+    assert doc["schema_version"] == SCHEMA_VERSION == 4 and doc["regime_keys"] == ["targeting"]
     records = doc["records"]
     assert records == [r.to_dict() for r in result.records]
     for rec in records:

@@ -190,7 +190,7 @@ CASES = {
                         "description, runs, alignment, signals, windows, metrics, witnesses, figures, outputs, claims, claims_file"),
     "unknown_nested_key": ("q: {topic: /breve/state, field: q, unit: rad}", "q: {topic: /breve/state, field: q, unti: rad}",
                            None, "signals.q.unti: unknown key 'unti' (did you mean 'unit'?); valid keys: topic, field, "
-                           "diff, norm, versine, column, stack, angle_between, witness, names, select, time, unit, description, align, tolerance_s"),
+                           "diff, norm, versine, column, stack, angle_between, witness, names, select, time, unit, description, align, tolerance_s, hold"),
     "wrong_type": ("tolerance_s: 0.015", "tolerance_s: fast", None,
                    "alignment.tolerance_s: expected a number, got 'fast' (a string)"),
     "bad_choice": ("clock: /breve/state", "clock: /breve/state\n  method: lineer", "method: lineer",
@@ -239,10 +239,10 @@ CASES = {
                               "metrics.s_min_J_frac_below: missing required key 'floor' (the threshold, in the signal's unit)"),
     "reducer_param_unknown": ("{reducer: min, signal: s_min_J}", "{reducer: min, signal: s_min_J, floor: 0.1}", None,
                               "metrics.s_min_J_min.floor: unknown key 'floor'; valid keys: reducer, signal, window, "
-                              "unit, description, direction"),
+                              "unit, description, direction, min_coverage"),
     "reducer_param_misspelt": ("window: operational, floor: 0.025}", "window: operational, flor: 0.025}", None,
                                "metrics.s_min_J_frac_below.flor: unknown key 'flor' (did you mean 'floor'?); valid keys: "
-                               "reducer, signal, window, unit, description, direction, floor"),
+                               "reducer, signal, window, unit, description, direction, min_coverage, floor"),
     "figure_unknown_signal": ("    signal: p_c_err_norm\n", "    signal: p_c_err_nrm\n", "signal: p_c_err_nrm",
                               "figures.com_error.signal: unknown signal 'p_c_err_nrm' (did you mean 'p_c_err_norm'?); "
                               "signals: q, p_c, p_c_ref, p_c_err, p_c_err_norm, pointing_angle, z_b, q_arm0, in_fov, "

@@ -32,7 +32,7 @@ from analysis.checkin.orchestrator.outputs import (
     write_tables,
 )
 from analysis.checkin.orchestrator.overlays import draw_overlays
-from analysis.checkin.orchestrator.preflight import check_incumbent, preflight
+from analysis.checkin.orchestrator.preflight import check_claims, check_incumbent, preflight
 from analysis.checkin.recompute import check_model, config_of
 from analysis.checkin.runwork import RunResult, failed_result
 from analysis.contract.layout import CheckinPaths, ingest_cache
@@ -142,6 +142,7 @@ def run_checkin(
     decoder: str = "native",
     allow_partial: bool = False,
     project: Project | None = None,
+    claims: bool = False,
 ) -> CheckinResult:
     """Run a check-in template over a mission's logs; see the module docstring.
 
@@ -159,6 +160,8 @@ def run_checkin(
         allow_partial: record that a check-in with problems (a failed run, an empty window) was
             let through; it is written either way, with its problems in the manifest.
         project: where the template's relative paths point (default: :func:`find_project`).
+        claims: the claims will be adjudicated (the nightly): the variants and regime values
+            they name are checked against the runs' metadata before any work.
 
     Raises:
         CheckinError: the template is invalid, no logs, the output cannot be written.
@@ -179,7 +182,7 @@ def run_checkin(
     for note in notes:
         print(f"checkin: {note}", file=sys.stderr)
     work, said = _results(files, template, cache, jobs=jobs or os.cpu_count() or 1, scheduler=scheduler,
-                          progress=progress, decoder=decoder)
+                          progress=progress, decoder=decoder, claims=claims)
     for note in said:
         print(f"checkin: {note}", file=sys.stderr)
     notes = (*notes, *said)
@@ -214,7 +217,7 @@ class _Work:
 
 
 def _results(files: Sequence[LogFile], template: Template, cache: Path | None, *, jobs: int, scheduler: str | None,
-             progress: bool, decoder: str) -> tuple[_Work, tuple[str, ...]]:
+             progress: bool, decoder: str, claims: bool = False) -> tuple[_Work, tuple[str, ...]]:
     """Cached results of unchanged runs, the others computed (and cached) once the preflight
     passed; a log that cannot be read or is not MCAP is a failed run of its own. Returns the
     work and what the preflight says once."""
@@ -235,9 +238,14 @@ def _results(files: Sequence[LogFile], template: Template, cache: Path | None, *
         else:
             results.append(hit.moved_to(str(f.path)))  # same bytes, possibly moved
     hits = len(results) - sum(1 for f in files if f.sha256 is None)
-    checked = preflight(template, [f.path for f in todo], known_good=hits)  # before any work
+    checked = preflight(template, [f.path for f in todo], known_good=hits,  # before any work
+                        cache_dir=ingest_cache(cache).absolute() if cache else None,
+                        sha256={str(f.path): f.sha256 for f in todo})
     check_incumbent(template, [*(r.run.variant for r in results if r.run.status != "failed"),
                                *(i.variant for i in checked.identities.values())])
+    if claims:
+        check_claims(template, [*((r.run.variant, r.run.regime) for r in results if r.run.status != "failed"),
+                                *((i.variant, i.regime) for i in checked.identities.values())])
     if hits:
         print(f"checkin: {hits} of {len(files)} runs unchanged since a cached check-in; reusing their results",
               file=sys.stderr)
