@@ -21,15 +21,21 @@ def stamp(t_ns: int) -> dict[str, int]:
 
 
 def write_log(path: Path, topics: dict[str, str], messages: Iterable[tuple[str, int, dict[str, Any]]],
-              metadata: dict[str, dict[str, str]] | None = None) -> Path:
-    """``messages``: (topic, log time in ns, message dict) in any order; ``topics``: topic -> type."""
+              metadata: dict[str, dict[str, str]] | None = None, chunk_size: int = 1 << 20,
+              metadata_first: bool = False) -> Path:
+    """``messages``: (topic, log time in ns, message dict) in any order; ``topics``: topic -> type.
+    ``metadata_first``: the metadata records before the messages (a cut log keeps them)."""
     with open(path, "wb") as fh:
-        w = Ros2Writer(fh)
+        w = Ros2Writer(fh, chunk_size=chunk_size)
+        if metadata_first:
+            for name, data in (metadata or {}).items():
+                w._writer.add_metadata(name, data)
         schemas = {t: w.register_msgdef(kind, DEFINITIONS[kind]) for t, kind in topics.items()}
         for topic, t_ns, msg in messages:
             w.write_message(topic, schemas[topic], msg, log_time=t_ns, publish_time=t_ns)
-        for name, data in (metadata or {}).items():
-            w._writer.add_metadata(name, data)
+        if not metadata_first:
+            for name, data in (metadata or {}).items():
+                w._writer.add_metadata(name, data)
         w.finish()
     return path
 

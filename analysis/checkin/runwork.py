@@ -347,11 +347,11 @@ def _masks(template: Template, signals: Signals, where: str) -> dict[str, np.nda
 def _has_value(values: np.ndarray) -> np.ndarray:
     """Per clock sample: the signal has a value there (finite; text: not None)."""
     if values.dtype == object:
-        return np.not_equal(values, None)
+        return np.fromiter((v is not None for v in values), bool, len(values))
     if values.dtype == bool:
         return np.ones(len(values), bool)
     v = values.astype(np.float64, copy=False)
-    return np.isfinite(v) if v.ndim == 1 else np.isfinite(v.reshape(len(v), -1)).all(axis=1)
+    return np.asarray(np.isfinite(v) if v.ndim == 1 else np.isfinite(v.reshape(len(v), -1)).all(axis=1), bool)
 
 
 def coverage(values: np.ndarray, window: np.ndarray) -> float:

@@ -23,8 +23,8 @@ Alignment rules (vectorized with ``np.searchsorted``):
 Which tolerance, and whether a signal is bounded at all, is :func:`alignment_rule`'s to say,
 one signal at a time (docs/template.md, "alignment"): a sampled signal's tolerance is a few of
 its own topic's median periods (:data:`TOLERANCE_PERIODS`), never another topic's; a state
-(text, bool, an 8- or 16-bit integer: phases, modes, flags) is held until it changes; a
-one-shot or latched topic is a constant. The template overrides each.
+(text, bool, an 8- or 16-bit integer: phases, modes, flags) or a latched topic's value is held
+until it changes; a one-shot topic (one log time) is a constant. The template overrides each.
 
 Values come out float64; bool fields stay bool, unless some clock times are unaligned, in
 which case they become float64 1.0 / 0.0 / NaN (a bool cannot hold NaN). Strings (a
@@ -92,8 +92,9 @@ class Signals:
 #: (a gap of two periods) is bridged, two in a row are not.
 TOLERANCE_PERIODS = 3
 #: How a topic signal is put on the clock: ``sampled`` (the nearest / previous / interpolated
-#: sample, within a tolerance), ``state`` (the last value logged, held until it changes),
-#: ``constant`` (a one-shot or latched topic: its last value logged, from the clock's first time on).
+#: sample, within a tolerance), ``state`` (the last value logged, held until it changes: a
+#: phase, a mode, a flag, a latched topic), ``constant`` (a one-shot topic, one log time: its
+#: value from the clock's first time on).
 AlignKind = Literal["sampled", "state", "constant"]
 _NO_BOUND = np.iinfo(np.int64).max
 
@@ -156,10 +157,11 @@ def alignment_rule(t_src_ns: np.ndarray, *, state: bool = False, latched: bool =
 
     1. ``tolerance_s`` (the signal's own): sampled, with that tolerance.
     2. ``hold: true``: a state.
-    3. a latched topic, or a single log time (a one-shot topic): a constant, its last value
-       from the clock's first time on (unless ``hold: false``).
-    4. a ``state`` field (:func:`is_state`; unless ``hold: false``): held until it changes
-       (``previous`` unless the signal's ``align`` says otherwise), no bound.
+    3. a single log time (a one-shot topic, ``/tf_static``): a constant, its value from the
+       clock's first time on (unless ``hold: false``).
+    4. a ``state`` field (:func:`is_state`) or a latched topic (unless ``hold: false``): held
+       until it changes (``previous`` unless the signal's ``align`` says otherwise), no bound;
+       before its first message it has no value.
     5. ``default_tolerance_s`` (the template's ``alignment.tolerance_s``): sampled, with it.
     6. sampled, within :data:`TOLERANCE_PERIODS` of the topic's own median period (0 with
        fewer than two log times: only exact hits align).
@@ -182,11 +184,11 @@ def alignment_rule(t_src_ns: np.ndarray, *, state: bool = False, latched: bool =
         return AlignRule("sampled", sampled_method, round(tolerance_s * 1e9), period, f"tolerance_s {tolerance_s:g} s")
     if hold is True:
         return AlignRule("state", align or "previous", None, period, "hold: true: held until it changes")
-    if hold is None and (latched or period is None):
-        why = "a latched topic" if latched else "a one-shot topic (one log time)"
-        return AlignRule("constant", "previous", None, period, f"{why}: a constant")
-    if hold is None and state:
-        return AlignRule("state", align or "previous", None, period, "a state: held until it changes")
+    if hold is None and period is None:
+        return AlignRule("constant", "previous", None, period, "a one-shot topic (one log time): a constant")
+    if hold is None and (state or latched):
+        why = "a latched topic" if latched and not state else "a state"
+        return AlignRule("state", align or "previous", None, period, f"{why}: held until it changes")
     if default_tolerance_s is not None:
         return AlignRule("sampled", sampled_method, round(default_tolerance_s * 1e9), period,
                          f"alignment.tolerance_s {default_tolerance_s:g} s")
@@ -292,7 +294,8 @@ def align_mask(t_src_ns: np.ndarray, values: np.ndarray, t_clock_ns: np.ndarray,
             out = out.copy()
             out[first] = v[0]
             dist = np.where(first, 0, dist)
-    bad = dist > (_NO_BOUND if tolerance_ns is None else tolerance_ns)
+    # no bound: unaligned only where there is no sample to hold (before the first one)
+    bad = dist >= _NO_BOUND if tolerance_ns is None else dist > tolerance_ns
     if text:
         if bad.any():
             out = out.copy()
@@ -525,7 +528,7 @@ def evaluate_signals(template: Template, fetch: Fetch, *, source: str = "", read
         source: names the log in errors (its path).
         read: optional ``(topics, {topic: fields}) -> {topic: arrays}`` (``Log.read``): all
             topics in one call (one pass over the log's chunks) instead of one fetch each.
-        latched: the topics the log's channels mark latched (:func:`is_latched`): constants.
+        latched: the topics the log's channels mark latched (:func:`is_latched`): held.
 
     Returns:
         :class:`Signals` on the clock topic's log times.

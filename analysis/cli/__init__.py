@@ -88,7 +88,10 @@ def _report(p: argparse.ArgumentParser) -> None:
 
 def _adjudicate(p: argparse.ArgumentParser) -> None:
     p.add_argument("checkin_dir", metavar="CHECKIN_DIR", help="folder holding a check-in's manifest.json")
+    p.add_argument("--template", metavar="FILE",
+                   help="decide the claims of this template (an edited one; default: the check-in's copy of its own)")
     p.add_argument("--claims", metavar="FILE", help="claims YAML (default: the one the template names)")
+    p.add_argument("--dry-run", action="store_true", help="print the verdicts; record nothing")
     p.add_argument("--fail-on-reject", action="store_true", help="exit 1 when any claim is REJECTed")
 
 

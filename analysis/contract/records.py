@@ -707,7 +707,9 @@ class Adjudication:
     """One adjudication of a check-in's claims: who judged, when, by which rule.
 
     ``id`` is unique per adjudication (time alone is not: two in one second happen), and is
-    how the CLAIMS.md journal repair matches ledger entries.
+    how the CLAIMS.md journal repair matches ledger entries. ``template_sha256`` is the hash of
+    the template whose claims were decided (the check-in's own, or the one given), with
+    ``claims_from`` and ``claims_sha256`` naming the file they were read from.
     """
 
     id: str
@@ -720,12 +722,15 @@ class Adjudication:
     git_commit: str
     rule: str
     verdicts: tuple[Verdict, ...] = field(default=())
+    claims_from: str = ""               # the file the claims were read from (a template, a claims file)
+    claims_sha256: str | None = None    # the claims file's sha256, when they are in one
 
     def meta(self) -> dict[str, Json]:
         """Everything but the verdicts (the header of a ledger entry)."""
         return {"adjudication_id": self.id, "time": self.time, "checkin_id": self.checkin_id,
                 "experiment": self.experiment, "checkin": self.checkin, "template_sha256": self.template_sha256,
-                "tool_version": self.tool_version, "git_commit": self.git_commit, "rule": self.rule}
+                "tool_version": self.tool_version, "git_commit": self.git_commit, "rule": self.rule,
+                "claims_from": self.claims_from, "claims_sha256": self.claims_sha256}
 
     def to_dict(self) -> dict[str, Json]:
         return {"schema_version": SCHEMA_VERSION, **self.meta(), "verdicts": [v.to_dict() for v in self.verdicts]}
@@ -736,4 +741,5 @@ class Adjudication:
         return cls(id=d.text("adjudication_id"), time=d.text("time"), checkin_id=d.text("checkin_id"),
                    experiment=d.text("experiment"), checkin=d.text("checkin"), template_sha256=d.text("template_sha256"),
                    tool_version=d.text("tool_version"), git_commit=d.text("git_commit"), rule=d.text("rule"),
-                   verdicts=tuple(Verdict.from_dict(x.data, x.where) for x in d.each("verdicts")))
+                   verdicts=tuple(Verdict.from_dict(x.data, x.where) for x in d.each("verdicts")),
+                   claims_from=d.opt_text("claims_from") or "", claims_sha256=d.opt_text("claims_sha256"))

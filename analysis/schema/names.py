@@ -9,24 +9,22 @@ or in a claims file.
 """
 from __future__ import annotations
 
-import difflib
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 from analysis.schema.claims import ClaimSpec
 from analysis.schema.common import TemplateError, fail, one_line
-from analysis.yamlio import Path_, YamlDoc, YamlError, load_yaml
+from analysis.yamlio import Path_, YamlDoc, YamlError, load_yaml, suggest
 
 #: Most names a "did you mean / names are" hint lists.
 SHOWN = 12
 
 
-def hint(name: str, have: Iterable[str]) -> str:
-    """``nearest: a, b; values: a, b, c ...``: the nearest names (if any) and the names there are."""
+def hint(name: str, have: Iterable[str], what: str) -> str:
+    """`` (did you mean 'x'?); <what>: a, b, c``: the nearest of ``have`` and what there is."""
     have = sorted(set(have))
-    near = difflib.get_close_matches(name, have, n=3, cutoff=0.5)
     shown = ", ".join(have[:SHOWN]) + (f" and {len(have) - SHOWN} more" if len(have) > SHOWN else "")
-    return (f"nearest: {', '.join(near)}; " if near else "") + (shown or "none")
+    return f"{suggest(name, have)}; {what}: {shown or 'none'}"
 
 
 def claims_doc(path: str | Path) -> tuple[YamlDoc, Path_]:
@@ -78,9 +76,9 @@ def check_claim_names(claims: Sequence[ClaimSpec], doc: YamlDoc, base: Path_,
         for key, variant in (("candidate", claim.candidate), ("incumbent", claim.incumbent)):
             if variant not in variants and (key == "candidate" or "incumbent" in written):
                 raise fail(doc, at + (key,), f"claim '{claim.id}': variant '{variant}' is the variant of none of "
-                           f"{what}; variants: {hint(variant, variants)}")
+                           f"{what}{hint(variant, variants, 'variants')}")
         for key, value in claim.regime.items():
             have = regimes.get(key, set())
             if _norm(value) not in have:
-                raise fail(doc, at + ("regime", key), f"claim '{claim.id}': no run of {what} has {key} '{value}'; "
-                           f"{key} values: {hint(_norm(value), have)}")
+                raise fail(doc, at + ("regime", key), f"claim '{claim.id}': no run of {what} has {key} "
+                           f"'{value}'{hint(_norm(value), have, f'{key} values')}")

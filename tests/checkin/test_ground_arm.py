@@ -34,9 +34,14 @@ def _decode(path: Path) -> dict[str, list]:
     return out
 
 
-def _previous(t_src: np.ndarray, values: np.ndarray, t: np.ndarray, tol_ns: int) -> tuple[np.ndarray, np.ndarray]:
+def _previous(t_src: np.ndarray, values: np.ndarray, t: np.ndarray, tol_ns: float | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """The last sample at or before each clock time, within ``tol_ns`` (default: 3 of the
+    topic's own median periods, the template's rule; ``np.inf``: held, a state)."""
     order = np.argsort(t_src, kind="stable")
     t_src, values = t_src[order], values[order]
+    if tol_ns is None:
+        tol_ns = 3 * np.median(np.diff(np.unique(t_src)))
     idx = np.searchsorted(t_src, t, side="right") - 1
     ok = (idx >= 0) & (t - t_src[np.clip(idx, 0, None)] <= tol_ns)
     return values[np.clip(idx, 0, None)], ok
@@ -48,11 +53,12 @@ def _stamp(m) -> int:
 
 def _reference(path: Path) -> dict[str, float]:
     """The template's metrics computed here: clock = the controller's ticks (/controller/s_min
-    log times), previous alignment; the manipulability and reach with Pinocchio itself."""
+    log times), previous alignment within 3 of each topic's median periods, the text phase held;
+    the manipulability and reach with Pinocchio itself."""
     d = _decode(path)
     clock = np.unique([t for t, _ in d["/controller/s_min"]])
     ph_t = np.array([t for t, _ in d["/task_phase"]])
-    phase, ph_ok = _previous(ph_t, np.array([m.data for _, m in d["/task_phase"]], dtype=object), clock, 250_000_000)
+    phase, ph_ok = _previous(ph_t, np.array([m.data for _, m in d["/task_phase"]], dtype=object), clock, np.inf)
     place = ph_ok & (phase == "place")
 
     def pose(topic: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -65,23 +71,23 @@ def _reference(path: Path) -> dict[str, float]:
 
     t_ee, ee, q_ee = pose("/ee_pose")
     t_rf, rf, q_rf = pose("/ee_target")
-    ee_c, ok1 = _previous(t_ee, ee, clock, 15_000_000)
-    rf_c, ok2 = _previous(t_rf, rf, clock, 15_000_000)
+    ee_c, ok1 = _previous(t_ee, ee, clock)
+    rf_c, ok2 = _previous(t_rf, rf, clock)
     pe = np.linalg.norm(ee_c - rf_c, axis=1)
-    qa, _ = _previous(t_ee, q_ee, clock, 15_000_000)
-    qb, _ = _previous(t_rf, q_rf, clock, 15_000_000)
+    qa, _ = _previous(t_ee, q_ee, clock)
+    qb, _ = _previous(t_rf, q_rf, clock)
     qa, qb = qa / np.linalg.norm(qa, axis=1, keepdims=True), qb / np.linalg.norm(qb, axis=1, keepdims=True)
     oe = 2 * np.arccos(np.clip(np.abs(np.sum(qa * qb, axis=1)), 0, 1))  # the textbook form, not ours
 
     def floats(topic: str) -> tuple[np.ndarray, np.ndarray]:
         t = np.array([t for t, _ in d[topic]])
-        return _previous(t, np.array([m.data for _, m in d[topic]]), clock, 15_000_000)
+        return _previous(t, np.array([m.data for _, m in d[topic]]), clock)
 
     s, s_ok = floats("/controller/s_min")
     margin, m_ok = floats("/controller/joint_limit_margin")
     js_t = np.array([t for t, _ in d["/joint_states"]])
     q_all = np.array([[dict(zip(m.name, m.position, strict=True))[j] for j in ARM] for _, m in d["/joint_states"]])
-    q_c, _ = _previous(js_t, q_all, clock, 15_000_000)
+    q_c, _ = _previous(js_t, q_all, clock)
     q7 = q_c[:, 6]
     manip, reach = _pinocchio(q_c[place & s_ok])
     ok = ok1 & ok2

@@ -510,17 +510,19 @@ def make_empty_file(src: Path, dst: Path) -> None:
     dst.write_bytes(b"")
 
 
-#: name -> (how to make it from an intact log, the status it must get)
+#: name -> (how to make it from an intact log, the status it must get): ``damaged`` for damaged
+#: bytes only; an intact log whose signals lack something is ``ok``, said in its reasons, and
+#: weighs on its metrics' coverage
 BAD = {
     "truncated": (make_truncated, "damaged"),
     "chunk_flip": (make_chunk_flip, "damaged"),
     "summary_flip": (make_summary_flip, "damaged"),
     "index_past_end": (make_index_past_end, "damaged"),
     "bad_schema": (make_bad_schema, "failed"),
-    "empty_channel": (make_empty_channel, "damaged"),
-    "out_of_order": (make_out_of_order, "damaged"),
-    "duplicates": (make_duplicates, "damaged"),
-    "nan_inf": (make_nan_inf, "damaged"),
+    "empty_channel": (make_empty_channel, "ok"),
+    "out_of_order": (make_out_of_order, "ok"),
+    "duplicates": (make_duplicates, "ok"),
+    "nan_inf": (make_nan_inf, "ok"),
     "no_topics": (make_no_topics, "failed"),
     "empty_file": (make_empty_file, "failed"),
 }
@@ -593,9 +595,13 @@ def test_every_bad_log_is_marked_with_its_reason_and_the_others_complete(night: 
         if status == "failed":
             assert all(r["value"] is None for r in recs.values()), name
             assert str(night.logs / f"{name}.mcap") in run["reasons"][0], name
-        # the terminal: one stderr line per bad run with its status and reasons (a failed run's
-        # is the check-in's problem line, said once)
+        # the terminal: one stderr line per damaged or failed run with its status and reasons (a
+        # failed run's is the check-in's problem line, said once); an ok run's reasons are in
+        # runs.json and the report, and what they cost its numbers is in their coverage
         line = [ln for ln in stderr_lines if f"({run['variant']})" in ln]
+        if status == "ok":
+            assert not line and f"{run['variant']} [" not in night.stdout, (name, line)
+            continue
         said = f": {status}: " if status != "failed" else f"run {run['run']} ({run['variant']}) failed: "
         assert len(line) == 1 and said in line[0] and run["reasons"][0] in line[0], (name, line)
         assert f"{run['variant']} [{status}]" in night.stdout, name
@@ -635,8 +641,13 @@ def test_bad_logs_reasons_and_counts(night: Night, ref: Reference) -> None:
         elif m != "coverage":  # (operational_s: the window's span, known without the EE)
             assert vals["empty_channel"][m] == intact[m], m
     # a fraction counts a NaN sample as not holding (reducers' rule): 0.0, every sample counted as NaN
-    cov = _metric(night.records, night.runs["empty_channel"]["run"])["coverage"]
+    recs = _metric(night.records, night.runs["empty_channel"]["run"])
+    cov = recs["coverage"]
     assert cov["value"] == 0.0 and cov["n_nonfinite"] == cov["n"] > 0 and cov["status"] == f"{cov['n']} non-finite samples"
+    # ... and every metric of the empty topic's signals has coverage 0: low, left out of the headline
+    for m in ee_stats | {"coverage"}:
+        assert recs[m]["coverage"] == 0.0 and recs[m]["min_coverage"] == 0.95, m
+    assert "empty_channel (0/1)" not in night.stdout and " - (0/1)" in night.stdout
     assert "no topic '/breve/state'" in text["no_topics"] and "is empty" in text["empty_file"]
 
 

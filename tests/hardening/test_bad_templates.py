@@ -31,6 +31,7 @@ from analysis.checkin.runwork import process_run
 from analysis.cli import main as cli_main
 from analysis.demo.campaign import DEFAULT_CAMPAIGN, simulate_campaign
 from analysis.errors import CheckinError
+from analysis.provenance import sha256_file
 from analysis.resources import DEMO_TEMPLATE
 from analysis.schema.template import Template, load_claims, load_template
 
@@ -121,7 +122,7 @@ def hostile_texts(text: str, rng: random.Random) -> Iterator[tuple[str, bytes]]:
                                       "  pe_base: &pe {reducer: p99, signal: pe, window: operational}\n"
                                       "  pe_p99b: {<<: *pe, reducer: p95}\n"
                                       "  pe_p99:              {reducer: p99, signal: pe, window: operational,", 1).encode()
-    yield "alias-undefined", text.replace("  tolerance_s: 0.015", "  tolerance_s: *nowhere", 1).encode()
+    yield "alias-undefined", text.replace("  method: previous ", "  method: *nowhere ", 1).encode()
     yield "alias-recursive", (text + "\nloop: &loop [1, *loop]\n").encode()
     yield "alias-as-key", (text + "\nk: &k kk\n*k : 1\n").encode()
     yield "merge-non-mapping", text.replace("  whole: {}", "  whole: {<<: [1, 2]}", 1).encode()
@@ -250,7 +251,8 @@ def test_mutated_templates_sweep_heavy(tmp_path: Path, demo_logs: Path) -> None:
 
 
 @pytest.mark.parametrize("label,edit,message", [
-    ("tolerance 1e300", ("  tolerance_s: 0.015", "  tolerance_s: 1.0e+300"), "alignment.tolerance_s: must be at most 1e+09 s"),
+    ("tolerance 1e300", ("  method: previous ", "  tolerance_s: 1.0e+300\n  method: previous "),
+     "alignment.tolerance_s: must be at most 1e+09 s"),
     ("floor as a 400-digit integer", ("floor: 0.025, description: \"fraction", "floor: " + "9" * 400 + ", description: \"fraction"),
      "is too large for a number"),
     ("window equals 1e400 written as digits", ("operational: {signal: phase, equals: 1}", "operational: {signal: phase, equals: 1" + "0" * 400 + "}"),
@@ -348,9 +350,13 @@ def checkin_dir(demo_logs: Path, tmp_path_factory: pytest.TempPathFactory) -> Pa
     return base / "logs" / "logs_Dec14_26" / "demo_inspection" / "run" / "checkin_AM0100"
 
 
-def claims_cases(seed: int, n_data: int) -> Iterator[tuple[str, bytes]]:
+def claims_cases(seed: int, n_data: int, variants: tuple[str, ...] | None = None) -> Iterator[tuple[str, bytes]]:
+    """Mutations of the demo's claims file (with ``variants``: only its claims on those variants,
+    the others would name no run of a check-in of them)."""
     rng = random.Random(seed)
-    doc = {"version": 1, "claims": DEMO["claims"]}
+    claims = [c for c in DEMO["claims"] if variants is None
+              or {c["candidate"], c.get("incumbent", DEMO["runs"]["incumbent"])} <= set(variants)]
+    doc = {"version": 1, "claims": claims}
     for _ in range(n_data):
         kind, data = mutate_data(doc, rng)
         yield kind, dump(data)
@@ -358,7 +364,7 @@ def claims_cases(seed: int, n_data: int) -> Iterator[tuple[str, bytes]]:
     for label, content in hostile_texts(text, rng):
         if not label.endswith("-valid"):
             yield label, content
-    yield "claims-list", dump(DEMO["claims"])
+    yield "claims-list", dump(claims)
     yield "claims-anchor", text.replace("  candidate: low_onset\n", "  candidate: &cand low_onset\n", 1).encode()
 
 
@@ -378,7 +384,7 @@ def test_cli_adjudicate_a_sample_of_claims_files(tmp_path: Path, checkin_dir: Pa
     """``checkin adjudicate DIR --claims FILE``: exit 2 and one line naming the file, or exit 0
     and one verdict line per claim; CLAIMS.md only grows."""
     ledger = checkin_dir.parents[2] / "CLAIMS.md"
-    cases = [(k, c) for k, c in claims_cases(seed=8, n_data=8)]
+    cases = [(k, c) for k, c in claims_cases(seed=8, n_data=8, variants=VARIANTS)]
     keep = [c for c in cases if c[0].split(":")[0] in ("drop", "rename", "retype", "huge", "units")][:8]
     keep += [c for c in cases if c[0] in ("bomb-billion-laughs", "byte-ff", "claims-list", "claims-anchor", "empty")]
     outcomes = Counter()
@@ -392,7 +398,8 @@ def test_cli_adjudicate_a_sample_of_claims_files(tmp_path: Path, checkin_dir: Pa
             assert len(lines) == 1 and lines[0].startswith("checkin adjudicate: error: ") and str(path) in lines[0], (label, lines)
             outcomes["error"] += 1
         else:
-            assert code == 0 and lines == [], (label, code, lines)
+            assert code == 0 and lines == [f"checkin adjudicate: claims: {path} (sha256 {sha256_file(path)[:12]})"], \
+                (label, code, lines)
             verdicts = json.loads((checkin_dir / "verdicts.json").read_text())["verdicts"]
             claims = load_claims(path, load_template(checkin_dir / "template.yaml", claims_file=checkin_dir / "claims.yaml").claim_scope)
             assert [v["claim_id"] for v in verdicts] == [c.id for c in claims], label

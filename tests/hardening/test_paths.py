@@ -11,6 +11,7 @@ pdftotext: the hostile strings print literally.
 """
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -94,6 +95,15 @@ def test_hostile_metadata_goes_nowhere_and_runs_nothing(world: World, capsys) ->
     text = text.replace('title: "Demo inspection pass: nightly check-in"',
                         f'title: "\\\\input{{/etc/passwd}} \\\\write18{{touch {sentinel}}} {{{{ 7*7 }}}}"')
     assert "\\input{/etc/passwd}" in text
+    # the claims name runs there are (a claim naming none is refused): a hostile candidate
+    hostile = HOSTILE_VARIANTS[-1].replace("SENTINEL", str(sentinel))
+    text = text[:text.index("\nclaims:")] + f"""
+claims:
+  - id: hostile_candidate
+    candidate: {json.dumps(hostile)}
+    regime: {{targeting: "on"}}
+    improves: [{{metric: pe_p99, direction: lower}}]
+"""
     template.write_text(text)
     out = world.checkin.parent / "checkin_PM1111"
     before = tree_state(base)

@@ -55,3 +55,19 @@ def write_checkin(root: Path, night: str, runs: Mapping[str, Runs], *, experimen
         paths.template_copy.write_text(template_text)
     paths.manifest.write_text(json.dumps(manifest.to_dict()))
     return folder
+
+
+def demo_template_for(variants: Sequence[str], folder: Path) -> Path:
+    """The demo template with only its claims on ``variants`` (a nightly refuses a claim naming
+    a variant no run has), written into ``folder``."""
+    import yaml
+
+    from analysis.resources import DEMO_TEMPLATE
+
+    data = yaml.safe_load(DEMO_TEMPLATE.read_text())
+    incumbent = data["runs"]["incumbent"]
+    data["claims"] = [c for c in data["claims"] if {c["candidate"], c.get("incumbent", incumbent)} <= set(variants)]
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "checkin.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path

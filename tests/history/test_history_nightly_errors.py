@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 import pytest
-from history_synth import write_checkin
+from history_synth import demo_template_for, write_checkin
 
 from analysis.cli import main as cli_main
 from analysis.contract.history import load_history
@@ -25,7 +25,8 @@ def test_a_corrupt_history_does_not_stop_the_nightly(tmp_path: Path, capsys) -> 
     project = tmp_path / "p"
     (project / "wiki" / "assets").mkdir(parents=True)
     (project / "wiki" / "p.md").write_text(PAGE)
-    common = ["--wiki", str(project / "wiki"), "--no-pdf", "--jobs", "1", "--project", str(project)]
+    common = ["--template", str(demo_template_for(["incumbent", "low_onset"], tmp_path / "template")),
+              "--wiki", str(project / "wiki"), "--no-pdf", "--jobs", "1", "--project", str(project)]
     assert cli_main(["nightly", "--logs", str(logs[nights[0]]), "--date", nights[0], *common]) == 0
     db = history_db(project / "logs")
     db.write_bytes(b"\0garbage" * 64)

@@ -11,6 +11,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from history_synth import demo_template_for
 
 from analysis.cli import main as cli_main
 from analysis.contract.folder import load_checkin
@@ -40,12 +41,13 @@ def sequence(tmp_path_factory: pytest.TempPathFactory) -> dict:
     logs = simulate_nights(base / "logs_in", NIGHTS, variants=["incumbent", "low_onset"], seeds=2, duration=6.0,
                            rate=25.0, changes={NIGHTS[CHANGE_AT]: {"incumbent": {KEY: 0.02}}})
     project = base / "project"
+    template = demo_template_for(["incumbent", "low_onset"], base / "template")
     (project / "wiki" / "assets").mkdir(parents=True)
     (project / "wiki" / "floor.md").write_text(WIKI_PAGE)
     codes, outs = [], []
     for i, night in enumerate(NIGHTS):
         pdf = i == CHANGE_AT and shutil.which("latexmk") is not None
-        args = ["nightly", "--logs", str(logs[night]), "--date", night, "--wiki", str(project / "wiki"), "--jobs", "1",
+        args = ["nightly", str(template), "--logs", str(logs[night]), "--date", night, "--wiki", str(project / "wiki"), "--jobs", "1",
                 "--project", str(project), "--fail-on-regression", *([] if pdf else ["--no-pdf"])]
         import contextlib
         import io

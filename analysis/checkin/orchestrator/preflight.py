@@ -138,7 +138,7 @@ class _Look:
     """Names (or values) the template expects in one field of one topic, and those found."""
 
     topic: str
-    field: str
+    leaf: str                                 # the field read
     wanted: dict[str | float, Path_]          # the name or value -> the template key naming it
     subject: str                              # "signal 'q7'" / "window 'place'": for the error
     names: bool                               # a names array (else a window's field values)
@@ -201,14 +201,14 @@ def _look_in(log: Log, looks: list[_Look], cached: Mapping[str, list[str]] | Non
     topics = list(dict.fromkeys(lk.topic for lk in todo))
     fields: dict[str, list[str] | str | None] = {}
     for t in topics:
-        need = list(dict.fromkeys(lk.field for lk in todo if lk.topic == t))
+        need = list(dict.fromkeys(lk.leaf for lk in todo if lk.topic == t))
         fields[t] = list(dict.fromkeys([*(cached or {}).get(t, []), *need]))
     got = log.read_each(topics, fields)
     for lk in todo:
         cols = got.get(lk.topic)
-        if not isinstance(cols, dict) or lk.field not in cols:
+        if not isinstance(cols, dict) or lk.leaf not in cols:
             continue  # the topic does not decode, or lacks the field: said by the checks above / the run
-        values, kind = _distinct(cols[lk.field], lk.names)
+        values, kind = _distinct(cols[lk.leaf], lk.names)
         lk.found |= values
         lk.kinds.add(kind)
         lk.logs += 1
@@ -218,21 +218,23 @@ def _check_looks(template: Template, looks: list[_Look], n_logs: int) -> None:
     for lk in looks:
         if not lk.logs:
             continue  # no log decoded the topic: the topic and field checks, or the runs, say why
+        have = [_num(x) for x in lk.found]
         for want, at in lk.wanted.items():
             if want in lk.found:
                 continue
-            what = "the names arrays" if lk.names else "the values"
+            where = f"'{lk.leaf}' of {lk.topic} in the {lk.logs} log(s) read"
             if not lk.names and lk.kinds == {"text"} and not isinstance(want, str):
-                raise _fail(template, at, f"{lk.subject}: the field '{lk.field}' of {lk.topic} holds text, the "
-                            f"window asks for the number {want:g}; values: {hint(str(want), map(str, lk.found))}")
+                raise _fail(template, at, f"{lk.subject}: {where} holds text, the window asks for the number "
+                            f"{want:g}{hint(str(want), have, 'values')}")
             if not lk.names and lk.kinds == {"number"} and isinstance(want, str):
-                raise _fail(template, at, f"{lk.subject}: the field '{lk.field}' of {lk.topic} holds numbers, the "
-                            f"window asks for the text '{want}'; values: {hint(want, map(_num, lk.found))}")
+                raise _fail(template, at, f"{lk.subject}: {where} holds numbers, the window asks for the text "
+                            f"'{want}'{hint(want, have, 'values')}")
             shown = f"'{want}'" if isinstance(want, str) else _num(want)
-            have = [str(x) if isinstance(x, str) else _num(x) for x in lk.found]
-            raise _fail(template, at, f"{lk.subject}: {shown} is in none of {what} of '{lk.field}' on {lk.topic} "
-                        f"in the {lk.logs} log(s) read; {'names' if lk.names else 'values'}: "
-                        f"{hint(str(want) if isinstance(want, str) else _num(want), have)}")
+            if lk.names:
+                said = f"{shown} is in none of the '{lk.leaf}' arrays of {lk.topic} in the {lk.logs} log(s) read"
+            else:
+                said = f"{shown} is not a value of '{lk.leaf}' on {lk.topic} in any of the {lk.logs} log(s) read"
+            raise _fail(template, at, f"{lk.subject}: {said}{hint(_num(want), have, 'names' if lk.names else 'values')}")
 
 
 def _num(x: str | float) -> str:
