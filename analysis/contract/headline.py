@@ -156,5 +156,5 @@ def exclusion_note(heads: Iterable[Headline], name: Callable[[str], str] = str) 
 
 
 #: The legend every output prints under a table with a marked value.
-MARK_LEGEND = ("k/n: the value rests on k of the variant's n runs; the others are left out: damaged (their log "
-               "lost data), low coverage (too few of the window's clock samples had a value) or no value")
+MARK_LEGEND = ("k/n: the value rests on k of the n runs of the variant; the others are left out: damaged (their log "
+               "lost data), low coverage (too few clock samples of the window had a value) or no value")

@@ -19,8 +19,8 @@ claim is looked at through four lenses, each reported with its reasons:
   run decides). Absolute gates compare with ``value``; relative gates with ``relative`` x the
   incumbent's mean.
 - **evidence**: every involved run is ``ok`` (no damaged or failed log), every involved metric
-  record has ``n >= evidence.min_samples``, a value, its coverage (no low coverage) and status
-  ``ok`` (no non-finite samples), the logged witnesses agree with the
+  record has ``n >= evidence.min_samples``, a value, its coverage (no low coverage; a record of
+  a folder before coverage: status ``ok``, no non-finite samples), the logged witnesses agree with the
   Pinocchio recomputation (``witness_check.flagged`` false), and no improvement CI straddles
   zero.
 
@@ -397,7 +397,7 @@ def _lens_evidence(ctx: _Context) -> Lens:
                 elif rec.low_coverage:  # (left out of the values too: contract.headline)
                     reasons.append(f"{metric} of run {rec.run}: low coverage: {rec.coverage:.3g} of window "
                                    f"'{rec.window}' had a value (< min_coverage {rec.min_coverage:g})")
-                elif rec.status != "ok":
+                elif rec.status != "ok" and rec.coverage is None:  # measured: the coverage threshold decides
                     reasons.append(f"{metric} of run {rec.run}: {rec.status}")
                 elif rec.n < min_samples:
                     few.setdefault((rec.run, rec.n), []).append(metric)
