@@ -119,8 +119,12 @@ class AlignRule:
 def median_period_ns(t_src_ns: np.ndarray) -> int | None:
     """The median of the positive differences of a topic's (sorted, distinct) log times; None
     with fewer than two distinct times."""
-    t = np.unique(np.asarray(t_src_ns, dtype=np.int64))
-    return int(np.median(np.diff(t))) if t.size > 1 else None
+    t = np.asarray(t_src_ns, dtype=np.int64)
+    d = np.diff(t)
+    if (d < 0).any():  # (the reader gives log times in order; stamps may not be)
+        d = np.diff(np.sort(t))
+    d = d[d > 0]
+    return int(np.median(d)) if d.size else None
 
 
 def is_state(values: np.ndarray) -> bool:
