@@ -133,7 +133,10 @@ def format_tables(rep: HistoryReport) -> str:
     stepped = {(s.variant, s.metric, s.night) for s in rep.steps}
     width = max([len("night"), 10])
     for m in h.metrics:
-        cols = [max(len(v), 10) for v in h.variants]
+        # each level with the headline's mark (k/n: it rests on fewer than the variant's runs)
+        texts = {(v, i): with_mark(_num(float(h.levels[v, m][i])), runs_mark(int(h.counts[v, m][i]), int(h.runs[v, m][i])))
+                 for v in h.variants for i in range(len(h.nights))}
+        cols = [max([len(v), 10, *(len(texts[v, i]) for i in range(len(h.nights)))]) for v in h.variants]
         out.append("")
         out.append(f"{m}" + (f" [{h.units[m]}]" if h.units.get(m) else ""))
         out.append("  ".join(["night".ljust(width), *(v.rjust(c) for v, c in zip(h.variants, cols, strict=True))]))
@@ -141,8 +144,7 @@ def format_tables(rep: HistoryReport) -> str:
             cells = []
             for v, c in zip(h.variants, cols, strict=True):
                 mark = "*" if (v, m, n.night) in stepped else " "
-                weak = runs_mark(int(h.counts[v, m][i]), int(h.runs[v, m][i]))  # the headline's mark
-                cells.append((with_mark(_num(float(h.levels[v, m][i])), weak) + mark).rjust(c + 1))
+                cells.append((texts[v, i] + mark).rjust(c + 1))
             out.append("  ".join([n.night.ljust(width), *cells]).rstrip())
         for s in rep.steps:
             if s.metric == m:
