@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from analysis.adjudication import verdict_text
 from analysis.contract.folder import load_checkin
 from analysis.report.claims import REJECT, adjudicate, claims_source
 
@@ -20,7 +21,7 @@ def main(args: argparse.Namespace) -> int:
     if not verdicts:
         print(f"{args.checkin_dir}: no claims declared")
     for v in verdicts:
-        print(f"{v.claim_id}: {v.verdict}: {'; '.join(v.reasons)}")
+        print(f"{v.claim_id}: {v.verdict}: {verdict_text(v)}")
     if args.dry_run:
         print("dry run: nothing recorded (CLAIMS.md, claims.jsonl and verdicts.json are as they were)")
     if args.fail_on_reject and any(v.verdict == REJECT for v in verdicts):

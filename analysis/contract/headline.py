@@ -14,6 +14,11 @@ on fewer than the variant's runs, every output shows the same mark (:func:`runs_
 ``2/3``: the runs it rests on, of the variant's runs) and says which runs were left out and
 why (:attr:`Headline.excluded`, :func:`exclusion_note`). The history's level of a night
 follows the same rule (``analysis.history`` stores :func:`excluded_why` with each record).
+
+Its spread (:meth:`Headline.interval`: the t-interval of the mean over those runs) and the
+change against another variant's value (:func:`change`: paired by seed when both flew the same
+seeds, else Welch) come from :mod:`analysis.inference`, the functions a verdict's intervals
+come from, so a number and the verdict on it show the same uncertainty.
 """
 from __future__ import annotations
 
@@ -22,6 +27,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from analysis.contract.records import MetricRecord, RunRecord
+from analysis.inference import DEFAULT_CONFIDENCE, Interval, compare, mean_interval
 
 #: Why a run's record is not in a headline value (the order outputs list them in).
 DAMAGED, LOW_COVERAGE, NO_VALUE = "damaged", "low coverage", "no value"
@@ -64,6 +70,10 @@ class Headline:
     def mark(self) -> str:
         """``k/n`` when the value rests on k of the variant's n runs (k < n), else ``""``."""
         return runs_mark(self.n, self.n_runs)
+
+    def interval(self, confidence: float = DEFAULT_CONFIDENCE) -> Interval | None:
+        """The t-interval of the value (the mean of :attr:`values`); None below two runs."""
+        return mean_interval(self.values, confidence)
 
 
 def excluded_why(record: MetricRecord, run: RunRecord | None) -> str | None:
@@ -158,3 +168,15 @@ def exclusion_note(heads: Iterable[Headline], name: Callable[[str], str] = str) 
 #: The legend every output prints under a table with a marked value.
 MARK_LEGEND = ("k/n: the value rests on k of the n runs of the variant; the others are left out: damaged (their log "
                "lost data), low coverage (too few clock samples of the window had a value) or no value")
+
+
+def change(candidate: Headline, reference: Headline, seeds: Mapping[str, object],
+           confidence: float = DEFAULT_CONFIDENCE) -> Interval | None:
+    """The interval of ``candidate.value - reference.value`` from the runs each rests on:
+    paired by seed when both were flown on the same seed values (``seeds``: run id -> seed),
+    else Welch's; None when a side rests on fewer than two runs."""
+    if candidate.n < 1 or reference.n < 1:
+        return None
+    interval, _ = compare(candidate.values, reference.values, [seeds.get(r) for r in candidate.runs],
+                          [seeds.get(r) for r in reference.runs], confidence)
+    return interval

@@ -22,8 +22,9 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from analysis.adjudication import runs_needed_text
 from analysis.contract.folder import SAFE_NAME_RE, Checkin
-from analysis.contract.headline import MARK_LEGEND, Headline, exclusion_note, with_mark
+from analysis.contract.headline import MARK_LEGEND, Headline, exclusion_note
 from analysis.contract.records import Json, Verdict
 from analysis.errors import CheckinError
 from analysis.report.history_view import md_context
@@ -180,11 +181,23 @@ def block_headlines(checkin: Checkin, block: Block) -> list[list[Headline]]:
     return [[checkin.headline(v, m) for v in variants] for m in block.metrics]
 
 
+def headline_cell(h: Headline) -> str:
+    """A headline value as a block shows it: ``0.0413 ± 0.001 (5 runs)`` (± the half-width of
+    its 95 % t-interval), ``0.0868 (1 run)``, ``n/a`` without a usable run; a value resting on
+    k of the variant's n runs says ``(k/n runs)``, the headline's mark."""
+    runs = f"{h.mark} runs" if h.mark else f"{h.n} run{'s' if h.n != 1 else ''}"
+    if h.value is None:
+        return f"{fmt_number(None)} ({runs})" if h.mark else fmt_number(None)
+    interval = h.interval()
+    if interval is None:
+        return f"{fmt_number(h.value)} ({runs})"
+    return f"{fmt_number(h.value)} ± {fmt_number(interval.half_width, 2)} ({runs})"
+
+
 def expected_cells(checkin: Checkin, block: Block) -> list[tuple[str, list[str]]]:
-    """The table the block shows: per metric, the formatted value per variant with its mark
-    (``0.0868 (2/3)``: a value resting on fewer than the variant's runs), so the wiki check
-    finds a stale mark as it finds a stale number."""
-    return [(m, [with_mark(fmt_number(h.value), h.mark) for h in heads])
+    """The table the block shows: per metric, the formatted value per variant (:func:`headline_cell`),
+    so the wiki check finds a stale mark as it finds a stale number."""
+    return [(m, [headline_cell(h) for h in heads])
             for m, heads in zip(block.metrics, block_headlines(checkin, block), strict=True)]
 
 
@@ -208,9 +221,10 @@ def render_body(checkin: Checkin, block: Block, *, assets_rel: str, prov: dict[s
     several = [v for v in variants if len(checkin.runs_of(v)) > 1]
     excluded = exclusion_note(h for heads in block_headlines(checkin, block) for h in heads)
     history = md_context(checkin, variants, block.metrics)  # evidence_history.md.j2 (issue 14)
+    claims = [verdicts[c] for c in block.claims]
     return render(md_environment(), "evidence_block.md.j2", block=block, figures=figures, rows=rows,
-                  variants=variants, several=several, claims=[verdicts[c] for c in block.claims], prov=prov,
-                  history=history, excluded=excluded, legend=MARK_LEGEND)
+                  variants=variants, several=several, claims=claims, prov=prov, history=history,
+                  needed={v.claim_id: runs_needed_text(v) for v in claims}, excluded=excluded, legend=MARK_LEGEND)
 
 
 TABLE_ROW_RE = re.compile(r"^\|(.*)\|\s*$")

@@ -13,12 +13,29 @@ def _fmt(x: float) -> str:
     return f"{x:.3e}"
 
 
+def _fmt_spread(x: float) -> str:
+    """An interval's half-width: two significant digits (it is an uncertainty)."""
+    return f"{x:.2g}"
+
+
+def cell(h: Headline) -> str:
+    """A headline value with its spread: ``mean ±h`` (h: the half-width of its 95 % t-interval
+    over its runs; none with one run), and its mark ``(k/n)`` when it rests on k of the
+    variant's n runs (:func:`analysis.contract.headline.with_mark`)."""
+    if h.value is None:
+        return with_mark("-", h.mark)
+    text = _fmt(h.value)
+    interval = h.interval()
+    if interval is not None:
+        text += f" ±{_fmt_spread(interval.half_width)}"
+    return with_mark(text, h.mark)
+
+
 def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], metrics: Sequence[str],
                   incumbent: str) -> str:
     """Variants as rows (incumbent first, marked), ``metrics`` as columns: each variant's
-    headline value (:mod:`analysis.contract.headline`) with its mark (``2/3``) when it rests
-    on fewer than the variant's runs, the runs left out listed below; a variant with a run
-    that is not ``ok`` says so."""
+    headline value (:mod:`analysis.contract.headline`) with its spread and its mark (:func:`cell`),
+    the runs left out of a value listed below; a variant with a run that is not ``ok`` says so."""
     by_id = {r.run: r for r in runs}
     variants = sorted(dict.fromkeys(r.variant for r in runs), key=lambda v: (v != incumbent, v))
     header = ["variant", "runs", *metrics]
@@ -31,7 +48,7 @@ def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], me
         for m in metrics:
             h = headline(records, v, m, runs=by_id)
             heads.append(h)
-            row.append(with_mark(_fmt(h.value) if h.value is not None else "-", h.mark))
+            row.append(cell(h))
         rows.append(row)
     widths = [max(len(x) for x in col) for col in zip(header, *rows, strict=True)]
 
@@ -39,7 +56,8 @@ def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], me
         return "  ".join(x.ljust(w) if i == 0 else x.rjust(w) for i, (x, w) in enumerate(zip(cells, widths, strict=True)))
 
     out = [line(header), line(["-" * w for w in widths]), *(line(r) for r in rows),
-           f"* incumbent ({incumbent}); values are means over a variant's runs"]
+           f"* incumbent ({incumbent}); values are means over a variant's runs, ± the half-width of the "
+           "95 % t-interval of the mean (none with one run)"]
     notes = exclusion_note(heads)
     if notes:
         out.append(MARK_LEGEND + ":")
