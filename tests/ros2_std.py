@@ -69,3 +69,16 @@ def copy_log(src: Path, dst: Path, metadata: Any = None) -> Path:
             writer.add_attachment(att.create_time, att.log_time, att.name, att.media_type, att.data)
         writer.finish()
     return dst
+
+
+def decoded(path: Path) -> dict[str, list[tuple[int, Any]]]:
+    """Every message of a log decoded by mcap-ros2-support (the independent reference), per
+    topic: (log time, message) in file order."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out: dict[str, list[tuple[int, Any]]] = {}
+    with open(path, "rb") as fh:
+        for _, channel, message, ros in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            out.setdefault(channel.topic, []).append((message.log_time, ros))
+    return out

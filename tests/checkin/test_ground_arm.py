@@ -14,24 +14,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
 
 from analysis.cli import EXIT_OK
 from analysis.cli import main as cli_main
 from analysis.contract.folder import load_checkin
 from analysis.resources import SHIPPED
+from tests.ros2_std import decoded
 
 TEMPLATE = SHIPPED / "analysis_YAMLs" / "templates" / "pickplace.yaml"
 ARM = [f"panda_joint{i}" for i in range(1, 8)]
-
-
-def _decode(path: Path) -> dict[str, list]:
-    out: dict[str, list] = {}
-    with open(path, "rb") as fh:
-        for _, channel, message, ros in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
-            out.setdefault(channel.topic, []).append((message.log_time, ros))
-    return out
 
 
 def _previous(t_src: np.ndarray, values: np.ndarray, t: np.ndarray, tol_ns: float | None = None
@@ -55,7 +46,7 @@ def _reference(path: Path) -> dict[str, float]:
     """The template's metrics computed here: clock = the controller's ticks (/controller/s_min
     log times), previous alignment within 3 of each topic's median periods, the text phase held;
     the manipulability and reach with Pinocchio itself."""
-    d = _decode(path)
+    d = decoded(path)
     clock = np.unique([t for t, _ in d["/controller/s_min"]])
     ph_t = np.array([t for t, _ in d["/task_phase"]])
     phase, ph_ok = _previous(ph_t, np.array([m.data for _, m in d["/task_phase"]], dtype=object), clock, np.inf)

@@ -26,9 +26,10 @@ def test_values_show_their_spread_and_what_they_rest_on() -> None:
     r2, m2 = _records("gentle", [0.15])
     r3, m3 = _records("damping", [0.17, 0.18, None, 0.175, 0.172])
     table = summary_table(r1 + r2 + r3, m1 + m2 + m3, ["pe_p99"], "incumbent")
-    rows = {line.split()[1] if line.startswith("*") else line.split()[0]: line for line in table.splitlines()[2:-1]}
+    rows = {line.split()[1] if line.startswith("*") else line.split()[0]: line for line in table.splitlines()[2:5]}
     ci = stats.ttest_1samp(inc, 0).confidence_interval(0.95)
     assert f"{sum(inc) / 5:.4g} ±{(ci.high - ci.low) / 2:.2g}" in rows["incumbent"]
     assert rows["gentle"].rstrip().endswith("0.15")  # one run: no interval
-    assert "(4)" in rows["damping"]  # four of its five runs have a value
-    assert "± the half-width of the 95 % t-interval" in table.splitlines()[-1]
+    assert "(4/5)" in rows["damping"]  # four of its five runs have a value: the headline's mark
+    assert "± the half-width of the 95 % t-interval" in table
+    assert table.splitlines()[-1] == "  run damping_s2 (damping): no value: pe_p99"

@@ -18,8 +18,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
 
 from analysis.checkin.orchestrator.summary import summary_table
 from analysis.checkin.signals import TOLERANCE_PERIODS, alignment_rule, is_latched, is_state
@@ -27,7 +25,7 @@ from analysis.cli import EXIT_ERROR, EXIT_OK
 from analysis.cli import main as cli_main
 from analysis.contract.folder import load_checkin
 from analysis.schema.template import TemplateError, load_template
-from tests.ros2_std import stamp, write_log
+from tests.ros2_std import decoded, stamp, write_log
 
 MS = 1_000_000
 CLOCK_HZ, TARGET_HZ, JOINTS_HZ = 500, 10, 50
@@ -156,14 +154,6 @@ def checked_in(project: Path) -> Path:
 
 # --- the independent computation: numpy on mcap-ros2-support's decode ----------------------
 
-def _decode(path: Path) -> dict[str, list]:
-    out: dict[str, list] = {}
-    with open(path, "rb") as fh:
-        for _, channel, message, ros in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
-            out.setdefault(channel.topic, []).append((message.log_time, ros))
-    return out
-
-
 def _held(t_src: np.ndarray, values: np.ndarray, clock: np.ndarray, tol: float | None) -> tuple[np.ndarray, np.ndarray]:
     """The last source sample at or before each clock time, and where there is one within ``tol`` ns."""
     idx = np.searchsorted(t_src, clock, side="right") - 1
@@ -176,7 +166,7 @@ def _held(t_src: np.ndarray, values: np.ndarray, clock: np.ndarray, tol: float |
 def reference(path: Path) -> dict[str, tuple[float, float]]:
     """metric -> (value, coverage), computed here from the decoded messages: each sampled topic
     within 3 of its own median periods, the phase held, the calibration a constant."""
-    d = _decode(path)
+    d = decoded(path)
     clock = np.unique([t for t, _ in d["/ee_pose"]])
     ee = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for _, m in d["/ee_pose"]])
     t_tg = np.array([t for t, _ in d["/ee_target"]])
@@ -392,7 +382,7 @@ def test_the_headline_leaves_damaged_and_low_coverage_runs_out_and_says_so(weak_
     assert "run fast-s2 (fast): damaged: pe_p99, pe_median" in table
     # the wiki, and its check
     page = (weak_night.parents[4] / "wiki" / "arm.md").read_text()
-    assert f"| {values['fast-s0']:.4g} (1/3) |" in page and "- run fast-s2 (fast): damaged" in page
+    assert f"| {values['fast-s0']:.4g} (1/3 runs) |" in page and "- run fast-s2 (fast): damaged" in page
     # the history's level of the night: the same value and the same mark
     from analysis.history import series
     from analysis.history.store import open_store
@@ -409,7 +399,7 @@ def test_the_wiki_check_finds_a_mark_taken_away(weak_night: Path) -> None:
     page = weak_night.parents[4] / "wiki" / "arm.md"
     text = page.read_text()
     try:
-        page.write_text(text.replace(" (1/3) |", " |"))
+        page.write_text(text.replace(" (1/3 runs) |", " (1 run) |"))
         assert cli_main(["wiki-check", "--wiki", str(page.parent)]) == 1
     finally:
         page.write_text(text)

@@ -106,6 +106,16 @@ claims:
     evidence: {min_samples: 1000, confidence: 0.95}
 """
 
+def claims_on(variants: Any) -> str:
+    """:data:`CLAIMS_YAML` with only its claims on ``variants`` (adjudicating a claim that names a
+    variant the check-in has no run of is refused)."""
+    import yaml
+
+    claims = yaml.safe_load(CLAIMS_YAML)["claims"]
+    kept = [c for c in claims if {c["candidate"], c.get("incumbent", "incumbent")} <= set(variants)]
+    return yaml.safe_dump({"claims": kept}, sort_keys=False)
+
+
 TEMPLATE_HEAD = """\
 version: 1
 experiment: demo

@@ -220,11 +220,11 @@ def test_seeded_values_show_their_spread_and_claims_what_they_need(make_checkin,
     (a changed spread is stale) and reads two claim lines in a block as two."""
     from scipy import stats
 
-    from .conftest import BASE_VARIANTS, seeded
+    from .conftest import BASE_VARIANTS, claims_on, seeded
 
     variants = {"incumbent": seeded("incumbent", offsets=(0.0,) * 5), "gentle": seeded("gentle"),
                 "damping_seeds": BASE_VARIANTS["damping_seeds"]}
-    folder = make_checkin(variants=variants)
+    folder = make_checkin(variants=variants, claims=claims_on(variants))
     adjudicate(folder)
     page = PAGE.replace("variants=incumbent,low_onset,damping_seeds claims=low_onset_beats_incumbent",
                         "variants=incumbent,gentle,damping_seeds claims=gentle_gain,damping_helps")
