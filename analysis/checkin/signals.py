@@ -22,7 +22,7 @@ Alignment rules (vectorized with ``np.searchsorted``):
 
 Which tolerance, and whether a signal is bounded at all, is :func:`alignment_rule`'s to say,
 one signal at a time (docs/template.md, "alignment"): a sampled signal's tolerance is a few of
-its own topic's median periods (:data:`TOLERANCE_PERIODS`), never another topic's; a state
+its own topic's typical periods (:data:`TOLERANCE_PERIODS`), never another topic's; a state
 (text, bool, an 8- or 16-bit integer: phases, modes, flags) or a latched topic's value is held
 until it changes; a one-shot topic (one log time) is a constant. The template overrides each.
 
@@ -43,6 +43,7 @@ import numpy as np
 from analysis.checkin.fields import FieldError, field_values, leaves_of, stamp_ns
 from analysis.checkin.recompute import recompute
 from analysis.errors import CheckinError
+from analysis.ingest.timing import GAP_FACTOR, typical_period
 from analysis.schema.reducers import get_reducer
 from analysis.schema.template import SignalSpec, Template, TemplateError, WindowSpec
 
@@ -88,9 +89,10 @@ class Signals:
 
 # --- the alignment rule ----------------------------------------------------------------
 
-#: A sampled signal's default tolerance in its own topic's median periods: one lost message
-#: (a gap of two periods) is bridged, two in a row are not.
-TOLERANCE_PERIODS = 3
+#: A sampled signal's default tolerance in its own topic's typical periods: as many as make a gap
+#: (:data:`analysis.ingest.timing.GAP_FACTOR`, what ``checkin info`` and ``checkin init`` call one),
+#: so a clock time finds no sample exactly where the topic has a gap.
+TOLERANCE_PERIODS = GAP_FACTOR
 #: How a topic signal is put on the clock: ``sampled`` (the nearest / previous / interpolated
 #: sample, within a tolerance), ``state`` (the last value logged, held until it changes: a
 #: phase, a mode, a flag, a latched topic), ``constant`` (a one-shot topic, one log time: its
@@ -101,13 +103,13 @@ _NO_BOUND = np.iinfo(np.int64).max
 
 @dataclass(frozen=True)
 class AlignRule:
-    """How one topic signal is aligned, and why (``why``: one line, e.g. ``3 x its median
+    """How one topic signal is aligned, and why (``why``: one line, e.g. ``5 x its typical
     period 100 ms``)."""
 
     kind: AlignKind
     method: str
     tolerance_ns: int | None     # None: no bound (a state held until it changes, a constant)
-    period_ns: int | None        # the topic's median period (None: fewer than two log times)
+    period_ns: int | None        # the topic's typical period (None: fewer than two log times)
     why: str
 
     @property
@@ -116,15 +118,16 @@ class AlignRule:
         return None if self.tolerance_ns is None else self.tolerance_ns * 1e-9
 
 
-def median_period_ns(t_src_ns: np.ndarray) -> int | None:
-    """The median of the positive differences of a topic's (sorted, distinct) log times; None
-    with fewer than two distinct times."""
+def period_ns(t_src_ns: np.ndarray) -> int | None:
+    """A topic's typical period: the time-weighted median of the intervals between its log times
+    (:func:`analysis.ingest.timing.typical_period`, as ``checkin info`` reports it: two
+    broadcasters a few ms apart do not halve it); None with fewer than two distinct times."""
     t = np.asarray(t_src_ns, dtype=np.int64)
     d = np.diff(t)
     if (d < 0).any():  # (the reader gives log times in order; stamps may not be)
         d = np.diff(np.sort(t))
-    d = d[d > 0]
-    return int(np.median(d)) if d.size else None
+    period = typical_period(d)
+    return None if period is None else int(round(period))
 
 
 def is_state(values: np.ndarray) -> bool:
@@ -155,7 +158,8 @@ def _ms(ns: int) -> str:
 
 def alignment_rule(t_src_ns: np.ndarray, *, state: bool = False, latched: bool = False, align: str | None = None,
                    method: str = "previous", tolerance_s: float | None = None,
-                   default_tolerance_s: float | None = None, hold: bool | None = None) -> AlignRule:
+                   default_tolerance_s: float | None = None, hold: bool | None = None,
+                   period: int | None | bool = False) -> AlignRule:
     """How a topic signal logged at ``t_src_ns`` is aligned on the clock: the one rule
     (docs/template.md, "alignment"), first match wins.
 
@@ -167,11 +171,13 @@ def alignment_rule(t_src_ns: np.ndarray, *, state: bool = False, latched: bool =
        until it changes (``previous`` unless the signal's ``align`` says otherwise), no bound;
        before its first message it has no value.
     5. ``default_tolerance_s`` (the template's ``alignment.tolerance_s``): sampled, with it.
-    6. sampled, within :data:`TOLERANCE_PERIODS` of the topic's own median period (0 with
+    6. sampled, within :data:`TOLERANCE_PERIODS` of the topic's own typical period (0 with
        fewer than two log times: only exact hits align).
 
     Args:
         t_src_ns: the topic's log (or stamp) times, any order.
+        period: the topic's typical period when the caller has it (:func:`period_ns` of
+            ``t_src_ns`` otherwise).
         state: the field holds a state (:func:`is_state` of its values).
         latched: the channel is latched (:func:`is_latched` of its metadata).
         align: the signal's own method, None when it names none.
@@ -182,7 +188,7 @@ def alignment_rule(t_src_ns: np.ndarray, *, state: bool = False, latched: bool =
     Returns:
         The :class:`AlignRule`; ``tolerance_s`` is what to write into a template for it.
     """
-    period = median_period_ns(t_src_ns)
+    period = period_ns(t_src_ns) if period is False else period
     sampled_method = align or method
     if tolerance_s is not None:
         return AlignRule("sampled", sampled_method, round(tolerance_s * 1e9), period, f"tolerance_s {tolerance_s:g} s")
@@ -198,8 +204,8 @@ def alignment_rule(t_src_ns: np.ndarray, *, state: bool = False, latched: bool =
                          f"alignment.tolerance_s {default_tolerance_s:g} s")
     if period is None:
         return AlignRule("sampled", sampled_method, 0, None, "one log time: exact hits only")
-    return AlignRule("sampled", sampled_method, TOLERANCE_PERIODS * period, period,
-                     f"{TOLERANCE_PERIODS} x its median period {_ms(period)}")
+    return AlignRule("sampled", sampled_method, round(TOLERANCE_PERIODS * period), period,
+                     f"{TOLERANCE_PERIODS:g} x its typical period {_ms(period)}")
 
 
 # --- alignment -------------------------------------------------------------------------
@@ -509,15 +515,15 @@ def _times(arrays: dict[str, np.ndarray], stamp: str | None) -> np.ndarray:
 
 
 def signal_rule(spec: SignalSpec, t_src_ns: np.ndarray, values: np.ndarray, template: Template, *,
-                latched: bool = False) -> AlignRule:
+                latched: bool = False, period: int | None | bool = False) -> AlignRule:
     """:func:`alignment_rule` for one topic signal of ``template`` with its logged values."""
     return alignment_rule(t_src_ns, state=is_state(values), latched=latched, align=spec.align,
                           method=template.alignment.method, tolerance_s=spec.tolerance_s,
-                          default_tolerance_s=template.alignment.tolerance_s, hold=spec.hold)
+                          default_tolerance_s=template.alignment.tolerance_s, hold=spec.hold, period=period)
 
 
 def _topic_signal(spec: SignalSpec, arrays: dict[str, np.ndarray], t_ns: np.ndarray, template: Template,
-                  sig: Signals, latched: bool) -> tuple[np.ndarray, np.ndarray]:
+                  sig: Signals, latched: bool, periods: dict[tuple[str, str | None], int | None]) -> tuple[np.ndarray, np.ndarray]:
     """One topic signal's values on the clock, and the clock samples without a source sample.
 
     Raises:
@@ -526,7 +532,10 @@ def _topic_signal(spec: SignalSpec, arrays: dict[str, np.ndarray], t_ns: np.ndar
     _, field_ = spec.source
     got = field_values(arrays, field_, names=spec.names, select=spec.select, one=spec.select_one)
     t_src = _times(arrays, spec.time)
-    rule = sig.rules[spec.name] = signal_rule(spec, t_src, got.values, template, latched=latched)
+    key = (spec.source[0], spec.time)  # the signals of one topic share its times: one period
+    if key not in periods:
+        periods[key] = period_ns(t_src)
+    rule = sig.rules[spec.name] = signal_rule(spec, t_src, got.values, template, latched=latched, period=periods[key])
     backfill = rule.kind == "constant"
     values, unaligned = align_mask(t_src, got.values, t_ns, rule.method, rule.tolerance_ns, backfill=backfill)
     if got.missing is not None:
@@ -570,11 +579,13 @@ def evaluate_signals(template: Template, fetch: Fetch, *, source: str = "", read
     sig = Signals(t_ns=t_ns, t_s=(t_ns - t_ns[0]).astype(np.float64) * 1e-9, source=source)
     unaligned: dict[str, np.ndarray] = {}
     recomputed: dict[str, np.ndarray] = {}
+    periods: dict[tuple[str, str | None], int | None] = {}
     for name, spec in template.signals.items():
         if spec.kind == "topic":
             topic, field_ = spec.source
             try:
-                values, unaligned[name] = _topic_signal(spec, fetched[topic], t_ns, template, sig, topic in latched)
+                values, unaligned[name] = _topic_signal(spec, fetched[topic], t_ns, template, sig, topic in latched,
+                                                        periods)
             except (SignalError, FieldError) as err:
                 raise SignalError(f"{source}: signal '{name}' (topic '{topic}', field '{field_}'): {err}") from None
         elif spec.kind == "witness":

@@ -22,7 +22,7 @@ runs:
 alignment:
   clock: /breve/state                 # the control-rate state is the common time base
   method: previous                    # a value holds until the next sample
-  # no tolerance_s: each signal's own is 3 of its topic's median periods; states (the phase) are
+  # no tolerance_s: each signal's own is 5 of its topic's typical periods; states (the phase) are
   # held until they change; min_coverage (default 0.95): the fraction of a window's clock samples
   # a metric needs a value at
 

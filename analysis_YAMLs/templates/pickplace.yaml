@@ -24,7 +24,7 @@ alignment:
   # answered, so at a tick the last joint state logged ("previous") is the one it acted on
   clock: /controller/s_min
   method: previous
-  # no tolerance_s: each signal's own is 3 of its topic's median periods (the 100 Hz topics: 30 ms);
+  # no tolerance_s: each signal's own is 5 of its topic's typical periods (the 100 Hz topics: 50 ms);
   # the task phase (text) is a state, held until it changes
 
 signals:

@@ -27,12 +27,12 @@ ARM = [f"panda_joint{i}" for i in range(1, 8)]
 
 def _previous(t_src: np.ndarray, values: np.ndarray, t: np.ndarray, tol_ns: float | None = None
               ) -> tuple[np.ndarray, np.ndarray]:
-    """The last sample at or before each clock time, within ``tol_ns`` (default: 3 of the
-    topic's own median periods, the template's rule; ``np.inf``: held, a state)."""
+    """The last sample at or before each clock time, within ``tol_ns`` (default: 5 of the
+    topic's own periods, the template's rule; ``np.inf``: held, a state)."""
     order = np.argsort(t_src, kind="stable")
     t_src, values = t_src[order], values[order]
     if tol_ns is None:
-        tol_ns = 3 * np.median(np.diff(np.unique(t_src)))
+        tol_ns = 5 * np.median(np.diff(np.unique(t_src)))
     idx = np.searchsorted(t_src, t, side="right") - 1
     ok = (idx >= 0) & (t - t_src[np.clip(idx, 0, None)] <= tol_ns)
     return values[np.clip(idx, 0, None)], ok
@@ -44,7 +44,7 @@ def _stamp(m) -> int:
 
 def _reference(path: Path) -> dict[str, float]:
     """The template's metrics computed here: clock = the controller's ticks (/controller/s_min
-    log times), previous alignment within 3 of each topic's median periods, the text phase held;
+    log times), previous alignment within 5 of each topic's periods, the text phase held;
     the manipulability and reach with Pinocchio itself."""
     d = decoded(path)
     clock = np.unique([t for t, _ in d["/controller/s_min"]])

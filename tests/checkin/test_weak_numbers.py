@@ -123,9 +123,9 @@ def make_log(path: Path, run: Run, *, target_shift_s: float = 0.0, chunk_size: i
 
 
 RUNS = {
-    "incumbent-s0": Run("incumbent", 0, target_hole_s=(6.1, 6.6)),   # a 0.6 s hole: 0.963 of the place window
+    "incumbent-s0": Run("incumbent", 0, target_hole_s=(6.1, 6.6)),   # a 0.6 s hole: 0.988 of the place window
     "fast-s0": Run("fast", 0, error=0.01),
-    "fast-s1": Run("fast", 1, target_hole_s=(5.1, 7.1), error=0.01),  # a 2.1 s hole: low coverage
+    "fast-s1": Run("fast", 1, target_hole_s=(5.1, 7.6), error=0.01),  # a 2.6 s hole: low coverage
 }
 
 
@@ -163,15 +163,22 @@ def _held(t_src: np.ndarray, values: np.ndarray, clock: np.ndarray, tol: float |
     return values[np.clip(idx, 0, None)], ok
 
 
+def _time_weighted_median(d: np.ndarray) -> float:
+    """The interval the typical instant of a stream lies in (numpy here, not the tool's)."""
+    d = np.sort(d.astype(float))
+    return float(d[np.searchsorted(np.cumsum(d), d.sum() / 2)])
+
+
 def reference(path: Path) -> dict[str, tuple[float, float]]:
     """metric -> (value, coverage), computed here from the decoded messages: each sampled topic
-    within 3 of its own median periods, the phase held, the calibration a constant."""
+    within 5 of its own periods (a gap, as checkin info says), the phase held, the calibration a
+    constant. (The logs are uniform: their typical period is the median interval.)"""
     d = decoded(path)
     clock = np.unique([t for t, _ in d["/ee_pose"]])
     ee = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for _, m in d["/ee_pose"]])
     t_tg = np.array([t for t, _ in d["/ee_target"]])
     tg = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for _, m in d["/ee_target"]])
-    tg_c, tg_ok = _held(t_tg, tg, clock, 3 * np.median(np.diff(t_tg)))
+    tg_c, tg_ok = _held(t_tg, tg, clock, 5 * np.median(np.diff(t_tg)))
     phase, ph_ok = _held(np.array([t for t, _ in d["/task_phase"]]), np.array([m.data for _, m in d["/task_phase"]],
                                                                                 dtype=object), clock, None)
     place = ph_ok & (phase == "place")
@@ -180,7 +187,7 @@ def reference(path: Path) -> dict[str, tuple[float, float]]:
     fin = place & tg_ok
     t_js = np.array([t for t, _ in d["/joint_states"]])
     elbow = np.array([dict(zip(m.name, m.position, strict=True))["elbow"] for _, m in d["/joint_states"]])
-    el, el_ok = _held(t_js, elbow, clock, 3 * np.median(np.diff(t_js)))
+    el, el_ok = _held(t_js, elbow, clock, 5 * np.median(np.diff(t_js)))
     (calib,) = [m.data for _, m in d["/calibration"]]
     cov = float(fin.sum() / place.sum())
     return {"pe_p99": (float(np.percentile(pe[fin], 99)), cov), "pe_median": (float(np.median(pe[fin])), cov),
@@ -231,10 +238,10 @@ def test_holes_in_an_intact_log_are_coverage_not_damage(checked_in: Path) -> Non
     assert inc is not None and inc.status == "ok" and inc.damage == ()
     assert any("signal target:" in r and "no source sample within tolerance" in r for r in inc.reasons), inc.reasons
     rec = {m.metric: m for m in ck.metrics if m.run == "incumbent-s0"}
-    assert 0.95 < rec["pe_p99"].coverage < 0.97 and not rec["pe_p99"].low_coverage
+    assert 0.98 < rec["pe_p99"].coverage < 0.99 and not rec["pe_p99"].low_coverage
     low = {m.metric: m for m in ck.metrics if m.run == "fast-s1"}
     assert low["pe_p99"].coverage < 0.8 and low["pe_p99"].low_coverage and low["pe_p99"].min_coverage == 0.95
-    # the joints' 2 s hole is not bridged (their own 3 x 20 ms), and the metric's own threshold applies
+    # the joints' 2 s hole is not bridged (their own 5 x 20 ms), and the metric's own threshold applies
     assert 0.8 < rec["elbow_max"].coverage < 0.95 and rec["elbow_max"].min_coverage == 0.8
     assert not rec["elbow_max"].low_coverage
 
@@ -246,7 +253,7 @@ def test_each_signal_is_aligned_by_its_own_rule(project: Path) -> None:
     log = open_log(project / "logs" / "incumbent-s0.mcap")
     sig = evaluate_signals(load_template(project / "checkin.yaml"), log.arrays, read=log.read)
     rules = sig.rules
-    assert rules["target"].kind == "sampled" and rules["target"].tolerance_ns == TOLERANCE_PERIODS * 100 * MS
+    assert rules["target"].kind == "sampled" and rules["target"].tolerance_ns == 500 * MS == TOLERANCE_PERIODS * 100 * MS
     assert rules["elbow"].tolerance_ns == TOLERANCE_PERIODS * 20 * MS and rules["ee"].tolerance_ns == TOLERANCE_PERIODS * 2 * MS
     assert rules["phase"].kind == "state" and rules["phase"].tolerance_ns is None
     assert rules["calibration"].kind == "constant"
@@ -279,12 +286,15 @@ def test_a_topic_outside_the_clock_span_is_not_damage(project: Path, tmp_path: P
 def test_the_alignment_rule() -> None:
     t = np.arange(0, 10_000, 16) * MS                       # 62.5 Hz
     rule = alignment_rule(t)
-    assert rule.kind == "sampled" and rule.tolerance_ns == 3 * 16 * MS and rule.period_ns == 16 * MS
+    assert rule.kind == "sampled" and rule.tolerance_ns == 5 * 16 * MS and rule.period_ns == 16 * MS
+    # two broadcasters 0.4 ms apart every 16 ms: the period is 16 ms (time-weighted), not 0.4 ms
+    pairs = np.sort(np.concatenate([t, t + 400_000]))
+    assert alignment_rule(pairs).period_ns == 15_600_000
     one = alignment_rule(np.array([22_700 * MS]))             # a one-shot topic is a constant, not a 22.7 s tolerance
     assert one.kind == "constant" and one.tolerance_ns is None
     assert alignment_rule(t, state=True).kind == "state"
     assert alignment_rule(t, latched=True).kind == "state"
-    assert alignment_rule(t, state=True, hold=False).tolerance_ns == 3 * 16 * MS
+    assert alignment_rule(t, state=True, hold=False).tolerance_ns == 5 * 16 * MS
     assert alignment_rule(t, hold=True).kind == "state"
     assert alignment_rule(t, state=True, tolerance_s=0.5).tolerance_ns == 500 * MS
     assert alignment_rule(t, default_tolerance_s=0.2).tolerance_ns == 200 * MS
@@ -334,7 +344,7 @@ metrics:
     clock = np.unique(log.arrays("/tf")["log_time_ns"])
     odom = log.arrays("/odom", ["pose.pose.position.x"])
     t_o = odom["log_time_ns"]
-    _, ok = _held(t_o, odom["pose.pose.position.x"], clock, 3 * np.median(np.diff(np.unique(t_o))))
+    _, ok = _held(t_o, odom["pose.pose.position.x"], clock, 5 * _time_weighted_median(np.diff(t_o)))
     assert sig.n_unaligned["odom_x"] == int((~ok).sum()) > 0  # its holes are not bridged
     amcl = log.arrays("/amcl_pose", ["pose.pose.position.x"])
     held, has = _held(amcl["log_time_ns"], amcl["pose.pose.position.x"], clock, None)
