@@ -1,5 +1,6 @@
-"""``checkin adjudicate CHECKIN_DIR [--template FILE | --claims FILE] [--dry-run] [--fail-on-reject]``:
-every claim's verdict, recorded in the day's ledgers (or, with ``--dry-run``, only printed)."""
+"""``checkin adjudicate CHECKIN_DIR [--template FILE | --claims FILE] [--dry-run] [--fail-on-reject] [--junit FILE]
+[--summary FILE]``: every claim's verdict, recorded in the day's ledgers (or, with ``--dry-run``, only
+printed); the check-in's page, when it has one, is rewritten with them."""
 from __future__ import annotations
 
 import argparse
@@ -7,7 +8,12 @@ import sys
 from pathlib import Path
 
 from analysis.adjudication import verdict_text
+from analysis.cli import EXIT_INCOMPLETE, EXIT_OK, outputs
 from analysis.contract.folder import load_checkin
+from analysis.contract.layout import CheckinPaths
+from analysis.errors import CheckinError
+from analysis.project import find_project
+from analysis.publish.page import PAGE
 from analysis.report.claims import REJECT, adjudicate, claims_source
 
 
@@ -22,8 +28,17 @@ def main(args: argparse.Namespace) -> int:
         print(f"{args.checkin_dir}: no claims declared")
     for v in verdicts:
         print(f"{v.claim_id}: {v.verdict}: {verdict_text(v)}")
+    code = EXIT_OK
     if args.dry_run:
-        print("dry run: nothing recorded (CLAIMS.md, claims.jsonl and verdicts.json are as they were)")
+        print("dry run: nothing recorded (CLAIMS.md, claims.jsonl, verdicts.json and the page are as they were)")
+    elif (CheckinPaths(folder).folder / PAGE).is_file():  # the page shows the verdicts just recorded
+        try:
+            outputs.page(folder, wiki=find_project().wiki)
+        except CheckinError as err:  # the verdicts are recorded: say so, exit 1, keep going
+            print(f"checkin adjudicate: the page was not rewritten: {err}", file=sys.stderr)
+            code = EXIT_INCOMPLETE
+    for path in outputs.ci_outputs(args, folder, verdicts):
+        print(f"wrote {path}")
     if args.fail_on_reject and any(v.verdict == REJECT for v in verdicts):
-        return 1
-    return 0
+        return EXIT_INCOMPLETE
+    return code

@@ -52,7 +52,7 @@ def test_report_layout_and_content(checkin_dir: Path) -> None:
     assert "{\\scriptsize $-39.9$\\,\\%}" in page1 and "\\textcolor{better}{$-39.9$" not in page1
     assert "targeting=on, 1 run}" in page1 and "fly at least 3 runs per side" in page1
     # the claims' sections, each with its distribution figure drawn from distributions.json
-    section = rest.split(tex_escape("low_onset_beats_incumbent"))[1][:6000]
+    section = rest.split(tex_escape("low_onset_beats_incumbent"), 1)[1].split("\\subsection{")[0]
     assert "\\REJECT{}" in section and "FAILS" in section
     dist = re.search(r"\\includegraphics\[width=\\linewidth\]\{(dist01-[A-Za-z0-9-]+\.pdf)\}", section)
     assert dist and (res.tex_path.parent / dist.group(1)).is_file()

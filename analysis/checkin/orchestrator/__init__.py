@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import os
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -143,6 +143,7 @@ def run_checkin(
     allow_partial: bool = False,
     project: Project | None = None,
     claims: bool = False,
+    finish: Callable[[Path], object] | None = None,
 ) -> CheckinResult:
     """Run a check-in template over a mission's logs; see the module docstring.
 
@@ -162,6 +163,9 @@ def run_checkin(
         project: where the template's relative paths point (default: :func:`find_project`).
         claims: the claims will be adjudicated (the nightly): the variants and regime values
             they name are checked against the runs' metadata before any work.
+        finish: called with the staging folder once every file of the check-in is in it, before
+            it is swapped in: what it writes there (the command line's page) is part of the
+            check-in, swapped in with it or not at all.
 
     Raises:
         CheckinError: the template is invalid, no logs, the output cannot be written.
@@ -191,6 +195,8 @@ def run_checkin(
             staged(dest.folder) as paths:
         manifest = _write(paths, dest.checkin_id, template, work, started=started, when=when, cache=cache,
                           allow_partial=allow_partial, project=project.root)
+        if finish is not None:
+            finish(paths.folder)
     return CheckinResult(dest.folder, manifest, work.runs, work.records, work.hits, notes)
 
 
