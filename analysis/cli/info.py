@@ -19,6 +19,7 @@ import orjson
 
 from analysis.cli import EXIT_INCOMPLETE, EXIT_OK
 from analysis.cli.logpaths import log_paths
+from analysis.fsutil import fs_text, texts
 from analysis.ingest import IngestError, open_log
 from analysis.ingest.info import describe, render_text
 
@@ -43,7 +44,7 @@ def main(args: argparse.Namespace) -> int:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # the damage is printed in full below
-                described.append(describe(open_log(path, cache_dir=cache), decode=not args.no_decode))
+                described.append(texts(describe(open_log(path, cache_dir=cache), decode=not args.no_decode)))  # any file name
         except IngestError as err:
             failed.append(str(err))
     if not described:
@@ -55,5 +56,5 @@ def main(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write("\n\n".join(render_text(d) for d in described) + "\n")
     for why in failed:
-        print(f"checkin info: error: {why}", file=sys.stderr)
+        print(f"checkin info: error: {fs_text(why)}", file=sys.stderr)  # (a name's bytes as \\xNN)
     return EXIT_INCOMPLETE if failed else EXIT_OK

@@ -2,11 +2,13 @@
 
 On a fresh clone with no logs it runs on the demo campaign (generated first): this is the
 README's main command. Every precondition (the template, the logs or a campaign to generate
-them, the wiki folder, the TeX engine) is checked before the first write. It ends with a
-summary (the metrics table, every verdict, where the PDF is) and exits 1 when the check-in is
-partial (a run failed, a window was empty; its evidence is then not placed in the wiki), when
-the wiki check finds a problem, or, with ``--fail-on-reject``, when a claim is REJECTed, so a
-nightly job can alert.
+them, the night's date, a wiki it can write, the TeX engine, a writable output root whose
+history paths stay inside it) is checked before the first write. It ends with a summary (the
+metrics table, every verdict, where the PDF is) and exits 1 when the check-in is partial (a run
+failed, a window was empty; its evidence is then not placed in the wiki), when the report's PDF
+does not compile (everything else is done: pdflatex's own error is said), when the wiki check
+finds a problem, or, with ``--fail-on-reject``, when a claim is REJECTed, so a nightly job can
+alert.
 
 After the adjudication the check-in is appended to its output root's history
 (:mod:`analysis.history`): the steps found on this night and the change since the previous
@@ -37,12 +39,14 @@ from analysis.cli.demo import ensure_logs, needs_logs, seed_wiki
 from analysis.cli.run import report_problems
 from analysis.contract.records import Verdict
 from analysis.errors import CheckinError
+from analysis.fsutil import confined
 from analysis.history.night import Appended, append, step_lines
+from analysis.history.store import confine as confine_history
 from analysis.project import Project, find_project
 from analysis.report.claims import REJECT, adjudicate
-from analysis.report.latex import ReportResult, write_report
-from analysis.report.placer import PlaceResult, place
-from analysis.report.wiki_check import Problem, check_wiki
+from analysis.report.latex import CompileError, ReportResult, write_report
+from analysis.report.placer import LOCK_NAME, PlaceResult, place
+from analysis.report.wiki_check import Problem, blocking, check_wiki
 from analysis.resources import DEMO_TEMPLATE
 from analysis.schema.template import Template, load_template
 
@@ -73,13 +77,40 @@ def _writable(path: Path) -> bool:
     return False
 
 
+def _wiki_writable(wiki: Path) -> None:
+    """The wiki (or, when it is still to be seeded, the folder it goes in), its ``assets`` folder
+    and the placer's lock in it can be written, and ``assets`` stays inside the wiki: placing
+    the evidence is the nightly's last write, so a wiki it cannot write would fail it after the
+    check-in, the ledgers, the history and the report."""
+    if not wiki.exists():
+        if not _writable(wiki):
+            raise NightlyError(f"{wiki}: the wiki folder cannot be created (its parent cannot be written)")
+        return
+    if not wiki.is_dir():
+        raise NightlyError(f"{wiki}: the wiki is not a folder (pass --wiki DIR)")
+    assets = wiki / "assets"
+    if assets.exists() or assets.is_symlink():
+        confined(wiki, assets, "wiki assets folder")
+        if not assets.is_dir():
+            raise NightlyError(f"{assets}: a file is in the way of the wiki's assets folder")
+    for folder in (wiki, assets):
+        if folder.is_dir() and not os.access(folder, os.W_OK | os.X_OK):
+            raise NightlyError(f"{folder}: the wiki cannot be written (placing the evidence would fail after the "
+                               "check-in): make it writable, or pass --wiki DIR")
+    lock = assets / LOCK_NAME
+    if lock.exists() and not os.access(lock, os.W_OK):
+        raise NightlyError(f"{lock}: the wiki's lock cannot be written: make it writable, or pass --wiki DIR")
+
+
 def preconditions(template: Template, project: Project, *, logs: str | None, wiki: Path, pdf: bool) -> None:
     """Everything the nightly needs, checked before its first write.
 
     Raises:
         NightlyError: no logs and no campaign to generate them, no wiki folder (the demo's
-            nightly starts one from its own pages), no TeX engine for the PDF, or an output
-            root that cannot be written.
+            nightly starts one from its own pages), a wiki that cannot be written, no TeX
+            engine for the PDF, or an output root that cannot be written.
+        OutputError: a history path under the output root (its database, journal, lock or the
+            experiment's trend folder) is a symlink leaving it.
     """
     if logs is not None:
         if not find_logs(logs, template.runs.glob).logs:
@@ -89,12 +120,15 @@ def preconditions(template: Template, project: Project, *, logs: str | None, wik
                            f"{template.runs.glob!r} (and no demo_campaign to generate them)")
     if not wiki.is_dir() and not template.runs.demo_campaign:
         raise NightlyError(f"{wiki}: wiki folder not found (pass --wiki DIR)")
+    _wiki_writable(wiki)
     if pdf and shutil.which("latexmk") is None:
         raise NightlyError("no TeX engine (latexmk) on PATH for the PDF report: install TeX (scripts/bootstrap.sh "
                            "does) or pass --no-pdf")
-    for what, folder in (("output root", project.resolve(template.output_root)), ("project", project.root)):
+    root = project.resolve(template.output_root)
+    for what, folder in (("output root", root), ("project", project.root)):
         if not _writable(folder):
             raise NightlyError(f"{folder}: the {what} cannot be written")
+    confine_history(root, template.experiment)
 
 
 def run_nightly(template: str | Path | None = None, *, logs: str | Path | None = None, date: str | None = None,
@@ -111,14 +145,14 @@ def run_nightly(template: str | Path | None = None, *, logs: str | Path | None =
     night(date)  # a bad --date is an error now, not after the campaign was generated
     preconditions(spec, where, logs=logs_arg, wiki=wiki, pdf=pdf)
     if not wiki.is_dir():
-        seed_wiki(wiki)  # the demo's own pages (preconditions allow no other case)
+        seed_wiki(wiki, spec.experiment)  # the demo's own pages of this experiment (preconditions allow no other case)
     if needs_logs(spec, logs_arg, where):
         ensure_logs(spec, logs_arg, where, progress=progress)
     result = run_checkin(template_path, logs=logs, jobs=jobs, scheduler=scheduler, date=date, progress=progress,
                          allow_partial=allow_partial, project=where, claims=True)
     verdicts = adjudicate(result.checkin_dir)  # first, so the report shows the recorded verdicts
     history, history_error = _append_history(result.checkin_dir)  # before the report: its page 1 shows the steps
-    report = write_report(result.checkin_dir, pdf=pdf)
+    report = _write_report(result.checkin_dir, pdf)
     if result.manifest.partial:
         placed, problems = None, check_wiki(wiki)
     else:
@@ -141,6 +175,15 @@ def _publish(done: NightlyResult, wiki: Path) -> NightlyResult:
     except CheckinError as err:
         return replace(done, page_error=str(err))
     return replace(done, page=page, history_index=index)
+
+
+def _write_report(checkin_dir: Path, pdf: bool) -> ReportResult:
+    """The report; a PDF that does not compile is said (exit 1) while the check-in, its verdicts
+    and the wiki go on: the compile error names pdflatex's own first error."""
+    try:
+        return write_report(checkin_dir, pdf=pdf)
+    except CompileError as err:
+        return ReportResult(err.failed_tex or checkin_dir, None, None, str(err))
 
 
 def _append_history(checkin_dir: Path) -> tuple[Appended | None, str | None]:
@@ -172,7 +215,10 @@ def main(args: argparse.Namespace) -> int:
     print()
     print(f"check-in:  {checkin.checkin_dir}")
     rep = nightly.report
-    print(f"report:    {rep.pdf_path or rep.tex_path}" + (f"  (PDF skipped: {rep.pdf_skipped_reason})" if rep.pdf_skipped_reason else ""))
+    if rep.pdf_error:
+        print(f"report:    {rep.tex_path}  (the PDF did not compile: see below)")
+    else:
+        print(f"report:    {rep.pdf_path or rep.tex_path}" + (f"  (PDF skipped: {rep.pdf_skipped_reason})" if rep.pdf_skipped_reason else ""))
     if nightly.page is not None:
         print(f"page:      {nightly.page}" + (f"  (history: {nightly.history_index})" if nightly.history_index else ""))
     if nightly.placed is None:
@@ -182,14 +228,20 @@ def main(args: argparse.Namespace) -> int:
         for why in nightly.placed.skipped:
             print(f"  not placed (left as it was): {why}")
     failures = ["the check-in is partial"] if partial else []
+    if rep.pdf_error:
+        failures.append(f"the report did not compile: {rep.pdf_error}")
     failures += _report_history(nightly, args.fail_on_regression)
-    if nightly.wiki_problems:
-        print(f"wiki-check: {len(nightly.wiki_problems)} problem(s):", file=sys.stderr)
-        for p in nightly.wiki_problems:
+    failing = blocking(nightly.wiki_problems)
+    if failing:
+        print(f"wiki-check: {len(failing)} problem(s):", file=sys.stderr)
+        for p in failing:
             print(f"  {p}", file=sys.stderr)
         failures.append("wiki-check found problems")
     else:
         print("wiki-check: OK")
+    for p in nightly.wiki_problems:
+        if not p.blocking:
+            print(f"  note: {p}")
     if nightly.page_error is not None:
         print(f"page:      not written: {nightly.page_error}", file=sys.stderr)
         failures.append(f"the page could not be written: {nightly.page_error}")
