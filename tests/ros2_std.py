@@ -21,15 +21,21 @@ def stamp(t_ns: int) -> dict[str, int]:
 
 
 def write_log(path: Path, topics: dict[str, str], messages: Iterable[tuple[str, int, dict[str, Any]]],
-              metadata: dict[str, dict[str, str]] | None = None) -> Path:
-    """``messages``: (topic, log time in ns, message dict) in any order; ``topics``: topic -> type."""
+              metadata: dict[str, dict[str, str]] | None = None, chunk_size: int = 1 << 20,
+              metadata_first: bool = False) -> Path:
+    """``messages``: (topic, log time in ns, message dict) in any order; ``topics``: topic -> type.
+    ``metadata_first``: the metadata records before the messages (a cut log keeps them)."""
     with open(path, "wb") as fh:
-        w = Ros2Writer(fh)
+        w = Ros2Writer(fh, chunk_size=chunk_size)
+        if metadata_first:
+            for name, data in (metadata or {}).items():
+                w._writer.add_metadata(name, data)
         schemas = {t: w.register_msgdef(kind, DEFINITIONS[kind]) for t, kind in topics.items()}
         for topic, t_ns, msg in messages:
             w.write_message(topic, schemas[topic], msg, log_time=t_ns, publish_time=t_ns)
-        for name, data in (metadata or {}).items():
-            w._writer.add_metadata(name, data)
+        if not metadata_first:
+            for name, data in (metadata or {}).items():
+                w._writer.add_metadata(name, data)
         w.finish()
     return path
 
@@ -63,3 +69,16 @@ def copy_log(src: Path, dst: Path, metadata: Any = None) -> Path:
             writer.add_attachment(att.create_time, att.log_time, att.name, att.media_type, att.data)
         writer.finish()
     return dst
+
+
+def decoded(path: Path) -> dict[str, list[tuple[int, Any]]]:
+    """Every message of a log decoded by mcap-ros2-support (the independent reference), per
+    topic: (log time, message) in file order."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out: dict[str, list[tuple[int, Any]]] = {}
+    with open(path, "rb") as fh:
+        for _, channel, message, ros in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            out.setdefault(channel.topic, []).append((message.log_time, ros))
+    return out

@@ -11,8 +11,10 @@ Every file carries ``schema_version`` (:data:`SCHEMA_VERSION`). Version 1 is the
 before this contract existed (metrics.json and runs.json as bare JSON lists, one hard-wired
 regime column in every record); such a folder is refused with one line naming its version.
 Version 2 had no ``distributions.json`` and no figure captions, headline or zooms: it is read
-(:data:`READ_VERSIONS`) with none of them. Version 3's verdicts had no interval method,
-pairing, runs per side, minimum effect, runs needed or proxy view: they are read with none.
+(:data:`READ_VERSIONS`) with none of them. Version 3 had no coverage on metric records (read as
+not measured), called a run ``damaged`` for holes in its signals too, not only for damaged bytes,
+and its verdicts had no interval method, pairing, runs per side, minimum effect, runs needed or
+proxy view: they are read with none.
 """
 from __future__ import annotations
 
@@ -26,16 +28,17 @@ from analysis.errors import CheckinError
 
 #: The check-in folder format written by this code.
 SCHEMA_VERSION = 4
-#: The formats this code reads (2: before distributions.json, read as having none; 3: verdicts
-#: without their inference details, read as having none).
+#: The formats this code reads (2: before distributions.json, read as having none; 3: before
+#: coverage and the verdicts' inference details, read as not measured / having none).
 READ_VERSIONS = (2, 3, 4)
 #: The probability levels at which the per-run work sketches each metric's signal in its
 #: window (:class:`DistributionRecord`): every percent, and finer in both tails, so an ECDF
 #: drawn from them is within 1 % in probability and a p99 or p1 gate sits on a level.
 QUANTILE_LEVELS: tuple[float, ...] = tuple(sorted({i / 100 for i in range(101)}
                                                   | {0.001, 0.0025, 0.005, 0.995, 0.9975, 0.999}))
-#: What a run's status can be: computed from an intact log, from a damaged one (or from
-#: signals with holes), or not computed at all.
+#: What a run's status can be: computed from an intact log, from one with damaged bytes (data
+#: lost or in doubt: :class:`DamageRecord`), or not computed at all. Holes in an intact log's
+#: signals are not damage: they lower the coverage of the metrics they touch.
 RunStatus = Literal["ok", "damaged", "failed"]
 RUN_STATUSES: tuple[RunStatus, ...] = ("ok", "damaged", "failed")
 #: A JSON value (what ``params`` and reducer parameters hold).
@@ -160,6 +163,14 @@ def _num(value: float) -> float | None:
     return _finite_or_none(value)
 
 
+def _fraction(d: _Doc, key: str) -> float | None:
+    """An optional fraction in [0, 1] (absent or null: None)."""
+    value = d.opt_number(key)
+    if value is not None and not 0 <= value <= 1:
+        raise ContractError(f"{d.where}.{key}: expected a fraction in [0, 1], got {value!r}")
+    return value
+
+
 # --- a run ---------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -240,8 +251,9 @@ class RunRecord:
     """One run (one log) of a check-in: who it is, where it came from and how it went.
 
     ``regime`` holds exactly the template's ``runs.regime_keys`` (``"unknown"`` where the log
-    does not say, with a reason). ``status`` is ``ok``, ``damaged`` (computed from a damaged log
-    or from signals with holes; ``reasons`` say which) or ``failed`` (nothing computed).
+    does not say, with a reason). ``status`` is ``ok``, ``damaged`` (computed from a log with
+    damaged bytes: ``damage`` says where) or ``failed`` (nothing computed); ``reasons`` say why,
+    and what an ok run's signals lack (holes, NaN logged, empty topics: said, not marked).
     ``identity`` says whether variant and seed came from the log's metadata or its file name.
     ``code_commit`` is the commit of the code that flew the run, as its metadata record's
     ``git_commit`` says (None when it does not): the history names it when a metric steps.
@@ -295,6 +307,9 @@ class MetricRecord:
     window is empty, every sample was non-finite). ``n`` samples were reduced, ``n_nonfinite``
     of them NaN or infinite. ``params`` are the reducer's parameters as used (e.g. the floor of
     ``frac_below``), so a number never depends on the template text to be understood.
+    ``coverage`` is the fraction of the window's clock samples at which the signal had a value
+    (None: not measured, a folder before version 4, or a window that selected nothing);
+    ``min_coverage`` the threshold it was held to: below it the record is :attr:`low_coverage`.
     """
 
     run: str
@@ -311,6 +326,13 @@ class MetricRecord:
     n: int
     n_nonfinite: int
     status: str
+    coverage: float | None = None
+    min_coverage: float | None = None
+
+    @property
+    def low_coverage(self) -> bool:
+        """Fewer of the window's clock samples had a value than the metric asks for."""
+        return self.coverage is not None and self.min_coverage is not None and self.coverage < self.min_coverage
 
     @property
     def usable(self) -> bool:
@@ -322,7 +344,8 @@ class MetricRecord:
         return {"run": self.run, "variant": self.variant, "seed": self.seed, "regime": dict(self.regime),
                 "metric": self.metric, "value": _finite_or_none(self.value), "unit": self.unit, "reducer": self.reducer,
                 "params": dict(self.params), "signal": self.signal, "window": self.window, "n": self.n,
-                "n_nonfinite": self.n_nonfinite, "status": self.status}
+                "n_nonfinite": self.n_nonfinite, "status": self.status, "coverage": _finite_or_none(self.coverage),
+                "min_coverage": self.min_coverage}
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "record") -> MetricRecord:
@@ -330,7 +353,8 @@ class MetricRecord:
         return cls(run=d.text("run"), variant=d.text("variant"), seed=d.seed("seed"), regime=d.text_map("regime"),
                    metric=d.text("metric"), value=d.opt_number("value"), unit=d.text("unit"), reducer=d.text("reducer"),
                    params=d.mapping("params", {}), signal=d.text("signal"), window=d.opt_text("window"), n=d.integer("n"),
-                   n_nonfinite=d.integer("n_nonfinite"), status=d.text("status"))
+                   n_nonfinite=d.integer("n_nonfinite"), status=d.text("status"), coverage=_fraction(d, "coverage"),
+                   min_coverage=_fraction(d, "min_coverage"))
 
 
 # --- the manifest --------------------------------------------------------------------
@@ -758,7 +782,9 @@ class Adjudication:
     """One adjudication of a check-in's claims: who judged, when, by which rule.
 
     ``id`` is unique per adjudication (time alone is not: two in one second happen), and is
-    how the CLAIMS.md journal repair matches ledger entries.
+    how the CLAIMS.md journal repair matches ledger entries. ``template_sha256`` is the hash of
+    the template whose claims were decided (the check-in's own, or the one given), with
+    ``claims_from`` and ``claims_sha256`` naming the file they were read from.
     """
 
     id: str
@@ -771,12 +797,15 @@ class Adjudication:
     git_commit: str
     rule: str
     verdicts: tuple[Verdict, ...] = field(default=())
+    claims_from: str = ""               # the file the claims were read from (a template, a claims file)
+    claims_sha256: str | None = None    # the claims file's sha256, when they are in one
 
     def meta(self) -> dict[str, Json]:
         """Everything but the verdicts (the header of a ledger entry)."""
         return {"adjudication_id": self.id, "time": self.time, "checkin_id": self.checkin_id,
                 "experiment": self.experiment, "checkin": self.checkin, "template_sha256": self.template_sha256,
-                "tool_version": self.tool_version, "git_commit": self.git_commit, "rule": self.rule}
+                "tool_version": self.tool_version, "git_commit": self.git_commit, "rule": self.rule,
+                "claims_from": self.claims_from, "claims_sha256": self.claims_sha256}
 
     def to_dict(self) -> dict[str, Json]:
         return {"schema_version": SCHEMA_VERSION, **self.meta(), "verdicts": [v.to_dict() for v in self.verdicts]}
@@ -787,4 +816,5 @@ class Adjudication:
         return cls(id=d.text("adjudication_id"), time=d.text("time"), checkin_id=d.text("checkin_id"),
                    experiment=d.text("experiment"), checkin=d.text("checkin"), template_sha256=d.text("template_sha256"),
                    tool_version=d.text("tool_version"), git_commit=d.text("git_commit"), rule=d.text("rule"),
-                   verdicts=tuple(Verdict.from_dict(x.data, x.where) for x in d.each("verdicts")))
+                   verdicts=tuple(Verdict.from_dict(x.data, x.where) for x in d.each("verdicts")),
+                   claims_from=d.opt_text("claims_from") or "", claims_sha256=d.opt_text("claims_sha256"))

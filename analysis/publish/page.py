@@ -24,7 +24,7 @@ import numpy as np
 from markupsafe import Markup
 
 from analysis.contract.folder import Checkin, better_directions, load_checkin
-from analysis.contract.headline import Headline
+from analysis.contract.headline import MARK_LEGEND, Headline, exclusion_note
 from analysis.contract.history import HistoryNote, Step, load_history
 from analysis.contract.layout import history_figures_dir, output_root_of
 from analysis.contract.records import ContractError, MetricRecord, Verdict
@@ -116,7 +116,7 @@ def _cell(h: Headline, ref: Headline | None, direction: str | None, incumbent: b
     cell: dict[str, Any] = {
         "value": num(h.value), "sort": h.value if h.value is not None and math.isfinite(h.value) else None,
         "spread": spread(h.value, None if interval is None else interval.half_width),
-        "n": h.n, "n_runs": h.n_runs, "weak": h.n < h.n_runs,
+        "n": h.n, "n_runs": h.n_runs, "weak": h.n < h.n_runs, "mark": h.mark,
         "runs": [f"{r}: {num(x)}" for r, x in zip(h.runs, h.values, strict=True)], "change": None, "better": None}
     if not incumbent and ref is not None:
         cell["change"] = change_interval(h.value, ref.value, None if moved is None else moved.half_width)
@@ -134,17 +134,19 @@ def headline_table(checkin: Checkin, verdicts: Sequence[Verdict]) -> dict[str, A
     columns = [{"metric": m, "unit": checkin.unit(m), "direction": dirs.get(m),
                 "description": info[m].description if m in info else ""} for m in metrics]
     rows = []
+    heads: list[Headline] = []
     for v in checkin.variants:
         runs = checkin.runs_of(v)
         cells = []
         for m in metrics:
             ref = checkin.headline(checkin.incumbent, m) if checkin.incumbent in checkin.variants else None
             moved = None if v == checkin.incumbent or ref is None else checkin.change(v, m)
-            cells.append(_cell(checkin.headline(v, m), ref, dirs.get(m), v == checkin.incumbent, moved))
+            heads.append(checkin.headline(v, m))
+            cells.append(_cell(heads[-1], ref, dirs.get(m), v == checkin.incumbent, moved))
         rows.append({"variant": v, "incumbent": v == checkin.incumbent, "runs": len(runs),
                      "regime": "; ".join(sorted({regime_text(r.regime) for r in runs})),
                      "status": ", ".join(sorted({r.status for r in runs})), "cells": cells})
-    return {"columns": columns, "rows": rows}
+    return {"columns": columns, "rows": rows, "excluded": exclusion_note(heads), "legend": MARK_LEGEND}
 
 
 # --- figures ---------------------------------------------------------------------------

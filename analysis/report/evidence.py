@@ -24,7 +24,7 @@ from pathlib import Path
 
 from analysis.adjudication import runs_needed_text
 from analysis.contract.folder import SAFE_NAME_RE, Checkin
-from analysis.contract.headline import Headline
+from analysis.contract.headline import MARK_LEGEND, Headline, exclusion_note
 from analysis.contract.records import Json, Verdict
 from analysis.errors import CheckinError
 from analysis.report.history_view import md_context
@@ -248,12 +248,19 @@ def block_variants(checkin: Checkin, block: Block) -> list[str]:
     return list(block.variants) if block.variants else checkin.variants
 
 
+def block_headlines(checkin: Checkin, block: Block) -> list[list[Headline]]:
+    """Per metric of the block, each variant's headline value (:mod:`analysis.contract.headline`)."""
+    variants = block_variants(checkin, block)
+    return [[checkin.headline(v, m) for v in variants] for m in block.metrics]
+
+
 def headline_cell(h: Headline) -> str:
     """A headline value as a block shows it: ``0.0413 ± 0.001 (5 runs)`` (± the half-width of
-    its 95 % t-interval), ``0.0868 (1 run)``, ``n/a`` without a usable run."""
+    its 95 % t-interval), ``0.0868 (1 run)``, ``n/a`` without a usable run; a value resting on
+    k of the variant's n runs says ``(k/n runs)``, the headline's mark."""
+    runs = f"{h.mark} runs" if h.mark else f"{h.n} run{'s' if h.n != 1 else ''}"
     if h.value is None:
-        return fmt_number(None)
-    runs = f"{h.n} run{'s' if h.n != 1 else ''}"
+        return f"{fmt_number(None)} ({runs})" if h.mark else fmt_number(None)
     interval = h.interval()
     if interval is None:
         return f"{fmt_number(h.value)} ({runs})"
@@ -261,9 +268,10 @@ def headline_cell(h: Headline) -> str:
 
 
 def expected_cells(checkin: Checkin, block: Block) -> list[tuple[str, list[str]]]:
-    """The table the block shows: per metric, the formatted value per variant (:func:`headline_cell`)."""
-    variants = block_variants(checkin, block)
-    return [(m, [headline_cell(checkin.headline(v, m)) for v in variants]) for m in block.metrics]
+    """The table the block shows: per metric, the formatted value per variant (:func:`headline_cell`),
+    so the wiki check finds a stale mark as it finds a stale number."""
+    return [(m, [headline_cell(h) for h in heads])
+            for m, heads in zip(block.metrics, block_headlines(checkin, block), strict=True)]
 
 
 def provenance(checkin: Checkin, checkin_ref: str) -> dict[str, Json]:
@@ -284,11 +292,12 @@ def render_body(checkin: Checkin, block: Block, *, assets_rel: str, prov: dict[s
     figures = [{"name": f, "src": f"{assets_rel}/{asset_name(checkin.experiment, f)}"} for f in block.figures]
     rows = [{"metric": m, "unit": checkin.unit(m), "cells": cells} for m, cells in expected_cells(checkin, block)]
     several = [v for v in variants if len(checkin.runs_of(v)) > 1]
+    excluded = exclusion_note(h for heads in block_headlines(checkin, block) for h in heads)
     history = md_context(checkin, variants, block.metrics)  # evidence_history.md.j2 (issue 14)
     claims = [verdicts[c] for c in block.claims]
     return render(md_environment(), "evidence_block.md.j2", block=block, figures=figures, rows=rows,
                   variants=variants, several=several, claims=claims, prov=prov, history=history,
-                  needed={v.claim_id: runs_needed_text(v) for v in claims})
+                  needed={v.claim_id: runs_needed_text(v) for v in claims}, excluded=excluded, legend=MARK_LEGEND)
 
 
 TABLE_ROW_RE = re.compile(r"^\|(.*)\|\s*$")
