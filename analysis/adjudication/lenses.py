@@ -110,7 +110,9 @@ def _witnesses_agree(ctx: Context) -> list[str]:
 
 
 def _records_sufficient(ctx: Context) -> list[str]:
-    """Every involved metric record has a value, status ``ok`` and ``>= min_samples`` samples."""
+    """Every involved metric record has a value, its coverage (no low coverage: it is left out of
+    the values too, :mod:`analysis.contract.headline`; a record of a folder before coverage:
+    status ``ok``) and ``>= min_samples`` samples."""
     min_samples = ctx.spec.evidence.min_samples
     metrics = dict.fromkeys([i.metric for i in ctx.spec.improves] + [g.metric for g in ctx.spec.gates])
     out: list[str] = []
@@ -120,7 +122,10 @@ def _records_sufficient(ctx: Context) -> list[str]:
             for rec in ctx.checkin.records(variant, metric, runs):
                 if rec.value is None:
                     out.append(f"{metric} of run {rec.run} has no value ({rec.status})")
-                elif rec.status != "ok":
+                elif rec.low_coverage:
+                    out.append(f"{metric} of run {rec.run}: low coverage: {rec.coverage:.3g} of window "
+                               f"'{rec.window}' had a value (< min_coverage {rec.min_coverage:g})")
+                elif rec.status != "ok" and rec.coverage is None:  # measured: the coverage threshold decides
                     out.append(f"{metric} of run {rec.run}: {rec.status}")
                 elif rec.n < min_samples:
                     few.setdefault((rec.run, rec.n), []).append(metric)

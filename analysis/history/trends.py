@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.contract.headline import runs_mark, with_mark
 from analysis.contract.history import Step
 from analysis.contract.layout import history_figures_dir
 from analysis.contract.records import Json
@@ -133,7 +134,10 @@ def format_tables(rep: HistoryReport) -> str:
     stepped = {(s.variant, s.metric, s.night) for s in rep.steps}
     width = max([len("night"), 10])
     for m in h.metrics:
-        cols = [max(len(v), 10) for v in h.variants]
+        # each level with the headline's mark (k/n: it rests on fewer than the variant's runs)
+        texts = {(v, i): with_mark(_num(float(h.levels[v, m][i])), runs_mark(int(h.counts[v, m][i]), int(h.runs[v, m][i])))
+                 for v in h.variants for i in range(len(h.nights))}
+        cols = [max([len(v), 10, *(len(texts[v, i]) for i in range(len(h.nights)))]) for v in h.variants]
         out.append("")
         out.append(f"{m}" + (f" [{h.units[m]}]" if h.units.get(m) else ""))
         out.append("  ".join(["night".ljust(width), *(v.rjust(c) for v, c in zip(h.variants, cols, strict=True))]))
@@ -141,7 +145,7 @@ def format_tables(rep: HistoryReport) -> str:
             cells = []
             for v, c in zip(h.variants, cols, strict=True):
                 mark = "*" if (v, m, n.night) in stepped else " "
-                cells.append((_num(float(h.levels[v, m][i])) + mark).rjust(c + 1))
+                cells.append((texts[v, i] + mark).rjust(c + 1))
             out.append("  ".join([n.night.ljust(width), *cells]).rstrip())
         for s in rep.steps:
             if s.metric == m:
@@ -173,7 +177,9 @@ def as_json(rep: HistoryReport) -> dict[str, Json]:
         "variants": h.variants, "incumbent": h.incumbent,
         "metrics": {m: {"unit": h.units.get(m, ""),
                         "values": {v: _finite(h.levels[v, m]) for v in h.variants},
-                        "runs": {v: [int(k) for k in h.counts[v, m]] for v in h.variants}} for m in h.metrics},
+                        "runs": {v: [int(k) for k in h.counts[v, m]] for v in h.variants},
+                        "excluded": {v: [int(a - k) for a, k in zip(h.runs[v, m], h.counts[v, m], strict=True)]
+                                     for v in h.variants}} for m in h.metrics},
         "steps": [s.to_dict() for s in rep.steps],
         "verdicts": rep.verdicts,
         "figures": {k: str(p) for k, p in rep.figures.items()},

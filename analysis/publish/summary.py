@@ -75,9 +75,10 @@ def summary_markdown(checkin: Checkin, verdicts: Sequence[Verdict], *, page_link
     table = headline_table(checkin, verdicts)
     if table["columns"]:
         out += ["### Headline numbers", "",
-                "Means over each variant's usable runs ± their 95 % interval; below each value its change against "
-                "the incumbent ± its 95 % interval (better / worse in the direction the metric or a claim declares, "
-                "only when that interval excludes no change).", ""]
+                "Means over each variant's runs ± their 95 % interval, a damaged run or a value of low coverage left "
+                "out ((k/n): a mean of k of its n runs); below each value its change against the incumbent ± its 95 % "
+                "interval (better / worse in the direction the metric or a claim declares, only when that interval "
+                "excludes no change).", ""]
         head = ["variant"] + [f"{md(c['metric'])}" + (f" [{md(c['unit'])}]" if c["unit"] and c["unit"] != "1" else "")
                               + {"lower": " ↓", "higher": " ↑"}.get(c["direction"] or "", "") for c in table["columns"]]
         out += ["| " + " | ".join(head) + " |", "|---" + "|---:" * len(table["columns"]) + "|"]
@@ -86,13 +87,15 @@ def summary_markdown(checkin: Checkin, verdicts: Sequence[Verdict], *, page_link
                      + (f" ({r['runs']} runs)" if r["runs"] != 1 else "")]
             for c in r["cells"]:
                 text = md(c["value"]) + (f" {md(c['spread'])}" if c["spread"] else "") + \
-                    (f" ({c['n']} of {c['n_runs']} runs)" if c["weak"] else "")
+                    (f" ({c['mark']})" if c["weak"] else "")
                 if c["change"] is not None:
                     word = {True: " better", False: " worse"}.get(c["better"], "")
                     text += f"<br>{md(c['change'])}{word}"
                 cells.append(text)
             out.append("| " + " | ".join(cells) + " |")
         out.append("")
+        if table["excluded"]:
+            out += [f"{md(table['legend'])}. Left out of these values:", "", *(f"- {md(x)}" for x in table["excluded"]), ""]
     try:
         note = load_history(checkin.path)
     except ContractError as err:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from analysis.contract.headline import Headline, headline
+from analysis.contract.headline import MARK_LEGEND, Headline, exclusion_note, headline, with_mark
 from analysis.contract.records import MetricRecord, RunRecord
 
 
@@ -20,38 +20,46 @@ def _fmt_spread(x: float) -> str:
 
 def cell(h: Headline) -> str:
     """A headline value with its spread: ``mean ±h`` (h: the half-width of its 95 % t-interval
-    over its runs; none with one run), and ``(n)`` when it rests on fewer runs than its variant
-    has records of the metric."""
+    over its runs; none with one run), and its mark ``(k/n)`` when it rests on k of the
+    variant's n runs (:func:`analysis.contract.headline.with_mark`)."""
     if h.value is None:
-        return "-"
+        return with_mark("-", h.mark)
     text = _fmt(h.value)
     interval = h.interval()
     if interval is not None:
         text += f" ±{_fmt_spread(interval.half_width)}"
-    return text + (f" ({h.n})" if h.n != h.n_runs else "")
+    return with_mark(text, h.mark)
 
 
 def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], metrics: Sequence[str],
                   incumbent: str) -> str:
     """Variants as rows (incumbent first, marked), ``metrics`` as columns: each variant's
-    headline value (:mod:`analysis.contract.headline`) with its spread (:func:`cell`); a
-    variant with a run that is not ``ok`` says so."""
+    headline value (:mod:`analysis.contract.headline`) with its spread and its mark (:func:`cell`),
+    the runs left out of a value listed below; a variant with a run that is not ``ok`` says so."""
     by_id = {r.run: r for r in runs}
     variants = sorted(dict.fromkeys(r.variant for r in runs), key=lambda v: (v != incumbent, v))
     header = ["variant", "runs", *metrics]
     rows = []
+    heads: list[Headline] = []
     for v in variants:
         mine = [r for r in runs if r.variant == v]
         bad = sorted({r.status for r in mine} - {"ok"})
         row = [("* " if v == incumbent else "  ") + v + (f" [{','.join(bad)}]" if bad else ""), str(len(mine))]
         for m in metrics:
-            row.append(cell(headline(records, v, m, runs=by_id)))
+            h = headline(records, v, m, runs=by_id)
+            heads.append(h)
+            row.append(cell(h))
         rows.append(row)
     widths = [max(len(x) for x in col) for col in zip(header, *rows, strict=True)]
 
     def line(cells: Sequence[str]) -> str:
         return "  ".join(x.ljust(w) if i == 0 else x.rjust(w) for i, (x, w) in enumerate(zip(cells, widths, strict=True)))
 
-    return "\n".join([line(header), line(["-" * w for w in widths]), *(line(r) for r in rows),
-                      f"* incumbent ({incumbent}); values are means over a variant's runs, ± the half-width of the "
-                      "95 % t-interval of the mean (none with one run); (n): a value resting on n of them"])
+    out = [line(header), line(["-" * w for w in widths]), *(line(r) for r in rows),
+           f"* incumbent ({incumbent}); values are means over a variant's runs, ± the half-width of the "
+           "95 % t-interval of the mean (none with one run)"]
+    notes = exclusion_note(heads)
+    if notes:
+        out.append(MARK_LEGEND + ":")
+        out += [f"  {n}" for n in notes]
+    return "\n".join(out)
