@@ -91,6 +91,8 @@
 
   // --- shared plot pieces -------------------------------------------------------------
   const SHADE = "rgba(150,150,150,0.18)";
+  // a variant flown in another regime than the incumbent's (matplotlib's "--" at the page's widths)
+  const VARIANT_DASH = [7, 4];
   function shadeSpans(spans) {
     return function (u) {
       const ctx = u.ctx, top = u.bbox.top, h = u.bbox.height;
@@ -104,7 +106,9 @@
       ctx.restore();
     };
   }
-  // horizontal (or vertical) reference lines: floors grey, gates red, each dashed its own way
+  // horizontal (or vertical) reference lines, each in the style the PDF draws it in (the page data
+  // carries it: analysis.plots.reference); drawn before the series, so a variant lying on a floor
+  // keeps its colour and dashes
   function drawRefs(lines, axis) {
     return function (u) {
       const ctx = u.ctx;
@@ -118,7 +122,8 @@
         if (v == null || (u.scales[axis].distr === 3 && v <= 0)) continue;
         const p = u.valToPos(v, axis, true);
         ctx.strokeStyle = ln.colour;
-        ctx.lineWidth = 1.6 * devicePixelRatio;
+        ctx.lineWidth = ln.width * devicePixelRatio;
+        ctx.lineCap = "round";
         ctx.setLineDash(ln.dash.map((d) => d * devicePixelRatio));
         ctx.beginPath();
         if (axis === "y") { ctx.moveTo(u.bbox.left, p); ctx.lineTo(u.bbox.left + u.bbox.width, p); }
@@ -128,11 +133,9 @@
       ctx.restore();
     };
   }
-  const REF_DASH = { floor: [[2, 3], [7, 3, 2, 3], [1, 5]], gate: [[8, 4]] };
-  function refStyle(line, k) {
-    const dashes = REF_DASH[line.kind] || REF_DASH.floor;
+  function refStyle(line) {
     return { y: line.y, x: line.x, label: line.label, show: true, kind: line.kind,
-             colour: line.kind === "gate" ? "#C00000" : "#444444", dash: dashes[k % dashes.length] };
+             colour: line.colour || "#303030", dash: line.dash || [], width: line.width || 1 };
   }
 
   // wheel zoom on x around the cursor, Shift+drag (or the middle button) to pan x
@@ -166,11 +169,31 @@
     };
   }
 
-  function legendItem(ul, label, swatchClass, colour, onClick, fullTitle) {
+  // a legend entry; its swatch a box (a window) or the line as drawn: colour, width, dashes
+  const SVG = "http://www.w3.org/2000/svg";
+  function lineSwatch(line) {
+    const svg = document.createElementNS(SVG, "svg");
+    svg.setAttribute("class", "swatch line");
+    svg.setAttribute("width", "28");
+    svg.setAttribute("height", "10");
+    const ln = document.createElementNS(SVG, "line");
+    ln.setAttribute("x1", "1"); ln.setAttribute("x2", "27"); ln.setAttribute("y1", "5"); ln.setAttribute("y2", "5");
+    ln.setAttribute("stroke", line.colour);
+    ln.setAttribute("stroke-width", String(Math.max(1.2, line.width)));
+    if (line.dash && line.dash.length) ln.setAttribute("stroke-dasharray", line.dash.join(" "));
+    if (line.round) ln.setAttribute("stroke-linecap", "round");
+    svg.appendChild(ln);
+    return svg;
+  }
+  function legendItem(ul, label, swatch, onClick, fullTitle) {
     const li = el("li", onClick ? "" : "ref");
-    const sw = el("span", "swatch " + swatchClass);
-    if (swatchClass.indexOf("box") >= 0) sw.style.background = colour; else sw.style.borderTopColor = colour;
-    li.appendChild(sw);
+    if (swatch.box) {
+      const sw = el("span", "swatch box");
+      sw.style.background = swatch.box;
+      li.appendChild(sw);
+    } else {
+      li.appendChild(lineSwatch(swatch));
+    }
     const name = el("span", "name", label);
     name.title = fullTitle || label;
     li.appendChild(name);
@@ -193,7 +216,7 @@
       const mid = floats(b.mid, log), lo = floats(b.lo, log), hi = floats(b.hi, log);
       const base = data.length;
       data.push(mid, lo, hi);
-      const dash = b.dash ? [7, 4] : undefined;
+      const dash = b.dash ? VARIANT_DASH : undefined;
       series.push({ label: "band " + k, stroke: b.colour, width: b.width, dash: dash, points: { show: false }, spanGaps: false },
                   { label: "low " + k, stroke: "rgba(0,0,0,0)", width: 0, points: { show: false } },
                   { label: "high " + k, stroke: "rgba(0,0,0,0)", width: 0, points: { show: false } });
@@ -201,7 +224,7 @@
       meta.push({ band: b, mid: mid, lo: lo, hi: hi, loRun: ints(b.lo_run), hiRun: ints(b.hi_run), idx: base });
       (groups[b.variant] = groups[b.variant] || []).push(meta.length - 1);
     });
-    const refs = fig.lines.map(function (ln, k) { return refStyle(ln, k); });
+    const refs = fig.lines.map(refStyle);
     const full = [n ? xs[0] : 0, n ? xs[n - 1] : 1];
     const tip = el("div", "tooltip");
     tip.hidden = true;
@@ -214,8 +237,7 @@
       series: series, bands: bands,
       plugins: [wheelPan(function () { return full; })],
       hooks: {
-        drawClear: [shadeSpans(fig.spans)],
-        draw: [drawRefs(refs, "y")],
+        drawClear: [shadeSpans(fig.spans), drawRefs(refs, "y")],
         setCursor: [function (u) { hover(u); }],
       },
     };
@@ -266,7 +288,7 @@
       const first = meta[groups[variant][0]].band;
       const label = variant + (first.incumbent && variant !== "incumbent" ? " (incumbent)" : "") +
         (first.runs.length > 1 || groups[variant].length > 1 ? " (" + groups[variant].reduce(function (s, k) { return s + meta[k].band.runs.length; }, 0) + " runs)" : "");
-      items[variant] = legendItem(legend, label, first.dash ? "dash" : "", first.colour, function (e) {
+      items[variant] = legendItem(legend, label, { colour: first.colour, width: first.width, dash: first.dash ? VARIANT_DASH : [] }, function (e) {
         const only = e.altKey;
         Object.keys(groups).forEach(function (v) {
           const show = only ? v === variant : (v === variant ? !u.series[meta[groups[v][0]].idx].show : u.series[meta[groups[v][0]].idx].show);
@@ -281,8 +303,8 @@
       });
       items[v].classList.toggle("off", !show);
     }
-    if (fig.spans.length && fig.window) legendItem(legend, fig.window + " window", "box", "#999999", null);
-    refs.forEach(function (r) { legendItem(legend, r.label, r.kind === "gate" ? "dash" : "dot", r.colour, null); });
+    if (fig.spans.length && fig.window) legendItem(legend, fig.window + " window", { box: "#999999" }, null);
+    refs.forEach(function (r) { legendItem(legend, r.label, { colour: r.colour, width: r.width, dash: r.dash, round: true }, null); });
 
     const reset = frame.querySelector("button.reset");
     if (reset) reset.addEventListener("click", function () { u.setScale("x", { min: full[0], max: full[1] }); });
@@ -314,16 +336,14 @@
     const data = tables.length ? uPlot.join(tables) : [[]];
     const series = [{}], bands = [];
     p.curves.forEach(function (c, k) {
-      series.push({ label: c.label, stroke: c.colour, width: c.width, dash: c.dash ? [7, 4] : undefined, spanGaps: true, points: { show: false } },
+      series.push({ label: c.label, stroke: c.colour, width: c.width, dash: c.dash ? VARIANT_DASH : undefined, spanGaps: true, points: { show: false } },
                   { label: "lo", stroke: "rgba(0,0,0,0)", width: 0, spanGaps: true, points: { show: false } },
                   { label: "hi", stroke: "rgba(0,0,0,0)", width: 0, spanGaps: true, points: { show: false } });
       if (c.runs > 1) bands.push({ series: [3 * k + 3, 3 * k + 2], fill: alpha(c.colour, 0.2) });
     });
     const vlines = [], hlines = [], points = [];
-    p.marks.forEach(function (m, k) {
-      const st = refStyle({ kind: m.colour === "#C00000" ? "gate" : "floor", x: m.x, y: m.y, label: m.label }, k);
-      st.colour = m.colour;
-      if (m.kind === "vline") vlines.push(st); else if (m.kind === "hline") hlines.push(st); else points.push(m);
+    p.marks.forEach(function (m) {
+      if (m.kind === "vline") vlines.push(refStyle(m)); else if (m.kind === "hline") hlines.push(refStyle(m)); else points.push(m);
     });
     const drawPoints = function (u) {
       const ctx = u.ctx;
@@ -348,16 +368,16 @@
       axes: [{ label: p.xlabel, labelSize: 22, values: ticks(log) },
              { label: "fraction of samples", labelSize: 22, size: 50, values: ticks(false) }],
       series: series, bands: bands,
-      hooks: { draw: [drawRefs(hlines, "y"), drawRefs(vlines, "x"), drawPoints] },
+      hooks: { drawClear: [drawRefs(hlines, "y"), drawRefs(vlines, "x")], draw: [drawPoints] },
     }, data, target);
     p.curves.forEach(function (c, k) {
-      const li = legendItem(legend, c.label + (c.runs > 1 ? " (" + c.runs + " runs)" : ""), c.dash ? "dash" : "", c.colour, function () {
+      const li = legendItem(legend, c.label + (c.runs > 1 ? " (" + c.runs + " runs)" : ""), { colour: c.colour, width: c.width, dash: c.dash ? VARIANT_DASH : [] }, function () {
         const show = !u.series[3 * k + 1].show;
         u.batch(function () { for (let j = 1; j <= 3; j++) u.setSeries(3 * k + j, { show: show }); });
         li.classList.toggle("off", !show);
       });
     });
-    [...vlines, ...hlines].forEach(function (r) { if (r.label) legendItem(legend, r.label, "dash", r.colour, null); });
+    [...vlines, ...hlines].forEach(function (r) { if (r.label) legendItem(legend, r.label, { colour: r.colour, width: r.width, dash: r.dash, round: true }, null); });
     page.dists.push({ claim: claimIndex, panel: panelIndex, u: u });
   }
 

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from analysis.plots.overlay import LABEL_PT, TICK_PT, TITLE_PT, WIDTH_IN, chars, legend_layout, pyplot, wrap
+from analysis.plots.reference import RefStyle
 from analysis.plots.text import plain, short_name
 
 if TYPE_CHECKING:
@@ -76,15 +77,16 @@ def pooled(levels: Sequence[float], runs: Sequence[tuple[Sequence[float], int]])
 
 @dataclass(frozen=True)
 class Mark:
-    """Something a claim says, drawn on a panel: ``point`` at (x, y) (a variant's statistic),
-    ``vline`` at x (a bound in the signal's unit), ``hline`` at y (a level or a fraction)."""
+    """Something a claim says, drawn on a panel: ``point`` at (x, y) (a variant's statistic, in
+    its ``colour``), ``vline`` at x (a bound in the signal's unit), ``hline`` at y (a level or a
+    fraction), each line in its reference style ``ref`` (:mod:`analysis.plots.reference`)."""
 
     kind: str
     x: float | None
     y: float | None
     label: str
     colour: str
-    style: str = "-"
+    ref: RefStyle | None = None
 
 
 @dataclass(frozen=True)
@@ -121,12 +123,13 @@ def _draw_panel(ax: Any, panel: Panel, width_in: float, height_in: float) -> Non
         x = c.x if scale == "linear" else np.where(c.x > 0, c.x, np.nan)
         if c.runs > 1:
             ax.fill_between(x, c.f_lo, c.f_hi, step=None, color=c.colour, alpha=0.2, lw=0)
-        ax.plot(x, c.f, color=c.colour, ls=c.linestyle, lw=c.linewidth)
+        ax.plot(x, c.f, color=c.colour, ls=c.linestyle, lw=c.linewidth, zorder=3)  # above the reference lines
     for m in panel.marks:
+        line = (m.ref or RefStyle(m.colour, (), 1.0)).matplotlib()
         if m.kind == "vline" and m.x is not None and (scale == "linear" or m.x > 0):
-            ax.axvline(m.x, color=m.colour, ls=m.style, lw=1.1)
+            ax.axvline(m.x, **line)
         elif m.kind == "hline" and m.y is not None:
-            ax.axhline(m.y, color=m.colour, ls=m.style, lw=0.9)
+            ax.axhline(m.y, **line)
         elif m.kind == "point" and m.x is not None and m.y is not None and (scale == "linear" or m.x > 0):
             ax.plot([m.x], [m.y], marker="o", ms=5, mfc="white", mec=m.colour, mew=1.4, ls="none", zorder=6)
     ax.set_xscale(scale)
@@ -162,7 +165,7 @@ def draw(fig_spec: DistributionFigure) -> Figure:
                 if m.kind == "point":
                     handles.append(Line2D([], [], marker="o", ms=5, mfc="white", mec=m.colour, mew=1.4, ls="none"))
                 else:
-                    handles.append(Line2D([], [], color=m.colour, ls=m.style, lw=1.1))
+                    handles.append(Line2D([], [], **(m.ref or RefStyle(m.colour, (), 1.0)).matplotlib()))
                 labels.append(plain(short_name(m.label, 70)))
     lcols, lrows = legend_layout(labels)
     # the title on up to two lines, never cut mid-phrase (a long claim id is shortened first)

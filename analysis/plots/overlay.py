@@ -4,7 +4,9 @@ Figure kinds are a registry (:data:`FIGURE_KINDS`) of small functions named in t
 Colours are assigned once per check-in by :func:`assign_styles` so a variant keeps its colour
 in every figure; the incumbent is black and wider, drawn beneath the others so it stands out
 without hiding them; variants flown in another regime than the incumbent's are dashed. The
-palette is Okabe-Ito (colour-blind safe).
+palette is Okabe-Ito (colour-blind safe) with a wine red for an eighth variant instead of the
+usual grey: grey is the floors' (:mod:`analysis.plots.reference`, which says how reference lines
+are told from variants).
 
 A variant is drawn once whatever its number of runs: its runs' envelopes (thinned in the
 per-run workers, :mod:`analysis.plots.envelope`) are combined on one time grid into a median
@@ -30,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from analysis.fsutil import atomic_write_bytes
+from analysis.plots import reference
 from analysis.plots.envelope import BUCKETS, Band, Envelope, aggregate, grid
 from analysis.plots.text import plain, short_name
 
@@ -68,15 +71,11 @@ def pyplot() -> Any:
 
     return plt
 
-#: Okabe & Ito (2008), without black, which marks the incumbent.
-OKABE_ITO = ("#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#F0E442", "#999999")
+#: Okabe & Ito (2008) without black, which marks the incumbent, and with Tol's wine (#882255)
+#: for the eighth colour where the palette is usually extended with grey: a grey variant was
+#: taken for the grey floor it ran along (a targeting-off variant on the 0.025 floor).
+OKABE_ITO = ("#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#F0E442", "#882255")
 INCUMBENT_COLOUR = "#000000"
-#: reference lines (floors, limits): a dark grey no variant is drawn in (palette colours were
-#: mistaken for a variant: a limit line in vermillion beside a variant in orange), told apart
-#: from each other by their dash patterns, all unlike the variants' solid and dashed lines
-REFERENCE_COLOUR = "#404040"
-_HLINE_STYLES = [(REFERENCE_COLOUR, ":"), (REFERENCE_COLOUR, "-."), (REFERENCE_COLOUR, (0, (1, 3))),
-                 (REFERENCE_COLOUR, (0, (5, 2, 1, 2, 1, 2)))]
 
 #: The report's text width (A4, 2 cm margins): figures are drawn at the size they are printed.
 WIDTH_IN = 6.69
@@ -264,11 +263,9 @@ def _overlay(req: FigureRequest, styles: dict[str, Style]) -> Figure:
     if req.shade:
         handles.append(Patch(color="#cccccc", alpha=0.5, lw=0))
         labels.append(plain(short_name(req.shade_label, 60)))
-    styles_ = _HLINE_STYLES * (1 + len(req.hlines) // len(_HLINE_STYLES))
-    hline_styles = styles_[:len(req.hlines)]
-    for (_, label), (colour, ls) in zip(req.hlines, hline_styles, strict=True):
+    for k, (_, label) in enumerate(req.hlines):
         if label:
-            handles.append(Line2D([], [], color=colour, ls=ls, lw=1.3))
+            handles.append(Line2D([], [], **reference.floor(k).matplotlib()))
             labels.append(plain(short_name(label, 60)))
     cols, rows = legend_layout(labels)
     title = "" if req.compact else wrap(plain(req.title), chars(WIDTH_IN - 0.9, TITLE_PT))
@@ -296,8 +293,8 @@ def _overlay(req: FigureRequest, styles: dict[str, Style]) -> Figure:
             ax.fill_between(b.t_s, _positive(b.lo, log), _positive(b.hi, log), where=_grow(wide), color=st.colour,
                             lw=0.4, alpha=0.28 if st.colour != INCUMBENT_COLOUR else 0.18, zorder=st.zorder - 2)
         ax.plot(b.t_s, _positive(b.mid, log), color=st.colour, ls=st.linestyle, lw=st.linewidth, zorder=st.zorder)
-    for (level, _), (colour, ls) in zip(req.hlines, hline_styles, strict=True):
-        ax.axhline(level, color=colour, ls=ls, lw=1.3, zorder=6)
+    for k, (level, _) in enumerate(req.hlines):  # beneath the variants' lines: one lying on a floor stays whole
+        ax.axhline(level, **reference.floor(k).matplotlib())
     ax.set_yscale(req.yscale)
     if log:  # a range of under two decades labels its minor ticks: as plain numbers, narrow enough for the margin
         ax.yaxis.set_minor_formatter(_compact_log_formatter())

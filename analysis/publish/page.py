@@ -31,6 +31,7 @@ from analysis.contract.records import ContractError, MetricRecord, Verdict
 from analysis.contract.traces import FigureTraces, load_traces
 from analysis.fsutil import atomic_write_text
 from analysis.inference.intervals import Interval
+from analysis.plots import reference
 from analysis.plots.overlay import INCUMBENT_COLOUR, Style
 from analysis.provenance import stamp
 from analysis.publish import html
@@ -41,10 +42,6 @@ from analysis.views.distributions import distribution_figure, in_signal_unit, st
 PAGE = "index.html"
 #: Headline columns when the template names no summary metrics.
 DEFAULT_COLUMNS = 8
-#: The colour of gate lines on the overlays and of the band of a curve's runs (the report's).
-GATE_COLOUR = "#C00000"
-#: Reference lines (floors) on the page: neutral greys, never a variant's colour.
-FLOOR_COLOUR = "#444444"
 
 
 @dataclass(frozen=True)
@@ -164,8 +161,10 @@ def _first(records: Sequence[MetricRecord], metric: str) -> MetricRecord | None:
 
 def reference_lines(checkin: Checkin, verdicts: Sequence[Verdict], traces: FigureTraces) -> list[dict[str, Any]]:
     """The figure's floors (its template lines) and every absolute gate bound that is a value of
-    its signal in its window (a percentile's, an extreme's), labelled with its claim."""
-    lines = [{"y": y, "label": label or f"y = {num(y)}", "kind": "floor"} for y, label in traces.hlines]
+    its signal in its window (a percentile's, an extreme's), labelled with its claim; each with
+    the style the PDF draws it in (:mod:`analysis.plots.reference`)."""
+    lines = [{"y": y, "label": label or f"y = {num(y)}", "kind": "floor", **reference.floor(k).to_dict()}
+             for k, (y, label) in enumerate(traces.hlines)]
     gates: dict[tuple[str, str, float], list[str]] = {}
     for v in verdicts:
         for g in v.gates:
@@ -174,9 +173,10 @@ def reference_lines(checkin: Checkin, verdicts: Sequence[Verdict], traces: Figur
                     or not in_signal_unit(rec.reducer) or not math.isfinite(g.threshold)):
                 continue
             gates.setdefault((g.metric, g.op, g.threshold), []).append(v.claim_id)
-    for (metric, op, bound), claims in gates.items():  # one line per bound, naming every claim it gates
+    for k, ((metric, op, bound), claims) in enumerate(gates.items()):  # one line per bound, naming every claim it gates
         who = claims[0] if len(claims) == 1 else f"{len(claims)} claims: {', '.join(claims)}"
-        lines.append({"y": bound, "label": f"gate {metric} {op} {num(bound)} ({who})", "kind": "gate"})
+        lines.append({"y": bound, "label": f"gate {metric} {op} {num(bound)} ({who})", "kind": "gate",
+                      **reference.gate(k).to_dict()})
     return lines
 
 
@@ -234,7 +234,7 @@ def _distributions(checkin: Checkin, verdicts: Sequence[Verdict]) -> list[dict[s
                                        "width": c.linewidth, "runs": c.runs, "samples": c.samples, "x": _round(c.x),
                                        "f": _round(c.f), "lo": _round(c.f_lo), "hi": _round(c.f_hi)} for c in p.curves],
                            "marks": [{"kind": m.kind, "x": m.x, "y": m.y, "label": m.label, "colour": m.colour,
-                                      "dash": m.style not in ("-", "solid")} for m in p.marks]})
+                                      **(m.ref.to_dict() if m.ref else {})} for m in p.marks]})
         out.append({"claim": v.claim_id, "verdict": v.verdict, "panels": panels})
     return out
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from analysis.contract.folder import Checkin
 from analysis.contract.records import MetricRecord, Verdict
+from analysis.plots import reference
 from analysis.plots.distribution import Curve, DistributionFigure, Mark, Panel, pooled
 from analysis.plots.overlay import Style, assign_styles
 from analysis.plots.text import short_name
@@ -26,11 +27,8 @@ _LEVELS = {"median": 0.5, "min": 0.0, "max": 1.0}
 _FRACTIONS = {"frac_below": "below", "frac_above": "above"}
 #: reducers whose value (and bound) is in the signal's unit, without a level
 _IN_UNIT = {"mean", "rms", "max_abs"}
-GATE_COLOUR = "#C00000"
 #: Characters of a claim id in a distribution figure's title (the caption prints it whole).
 CLAIM_IN_TITLE = 48
-FLOOR_COLOUR = "#555555"
-LEVEL_COLOUR = "#999999"
 
 
 def level_of(reducer: str) -> float | None:
@@ -84,23 +82,28 @@ def _marks(checkin: Checkin, verdict: Verdict, metrics: Sequence[_Metric], style
            runs: Mapping[str, Sequence[str]]) -> list[Mark]:
     gates = {g.metric: g for g in verdict.gates}
     marks: list[Mark] = []
+
+    def gate_line(kind: str, x: float | None, y: float | None, name: str, op: str, bound: float) -> Mark:
+        style = reference.gate(sum(1 for k in marks if k.label.startswith("gate ")))  # each gate of a panel its own
+        return Mark(kind, x, y, f"gate {name} {op} {_fmt(bound)}", style.colour, style)
+
     for m in metrics:
         reducer, gate = m.record.reducer, gates.get(m.name)
         level = level_of(reducer)
         if level is not None:
-            marks.append(Mark("hline", None, level, "", LEVEL_COLOUR, ":"))
+            marks.append(Mark("hline", None, level, "", reference.LEVEL.colour, reference.LEVEL))
             for variant in (verdict.incumbent, verdict.candidate):
                 value = checkin.mean(variant, m.name, runs[variant])
                 if value is not None:
                     marks.append(Mark("point", value, level, f"{m.name} ({reducer})", styles[variant].colour))
             if gate is not None and gate.threshold is not None:
-                marks.append(Mark("vline", gate.threshold, None, f"gate {m.name} {gate.op} {_fmt(gate.threshold)}",
-                                  GATE_COLOUR, "--"))
+                marks.append(gate_line("vline", gate.threshold, None, m.name, gate.op, gate.threshold))
         elif reducer in _FRACTIONS:
             floor = m.record.params.get("floor")
             if not isinstance(floor, (int, float)):
                 continue
-            marks.append(Mark("vline", float(floor), None, f"floor {_fmt(float(floor))} ({m.name})", FLOOR_COLOUR, ":"))
+            style = reference.floor(0)
+            marks.append(Mark("vline", float(floor), None, f"floor {_fmt(float(floor))} ({m.name})", style.colour, style))
             below = _FRACTIONS[reducer] == "below"
             for variant in (verdict.incumbent, verdict.candidate):
                 value = checkin.mean(variant, m.name, runs[variant])
@@ -109,12 +112,11 @@ def _marks(checkin: Checkin, verdict: Verdict, metrics: Sequence[_Metric], style
                                       styles[variant].colour))
             if gate is not None and gate.threshold is not None:
                 y = gate.threshold if below else 1 - gate.threshold
-                marks.append(Mark("hline", None, y, f"gate {m.name} {gate.op} {_fmt(gate.threshold)}", GATE_COLOUR, "--"))
+                marks.append(gate_line("hline", None, y, m.name, gate.op, gate.threshold))
         elif gate is not None and gate.threshold is not None:
-            marks.append(Mark("vline", gate.threshold, None, f"gate {m.name} {gate.op} {_fmt(gate.threshold)}",
-                              GATE_COLOUR, "--"))
+            marks.append(gate_line("vline", gate.threshold, None, m.name, gate.op, gate.threshold))
     # a point marks one statistic; its legend entry is the variant's curve
-    return [Mark(k.kind, k.x, k.y, "" if k.kind == "point" else k.label, k.colour, k.style) for k in marks]
+    return [Mark(k.kind, k.x, k.y, "" if k.kind == "point" else k.label, k.colour, k.ref) for k in marks]
 
 
 def distribution_figure(checkin: Checkin, verdict: Verdict, labels: Mapping[str, str]) -> DistributionFigure | None:

@@ -2,7 +2,9 @@
 reading its console, screenshots (see conftest.py for the fixtures)."""
 from __future__ import annotations
 
+import json
 import os
+import re
 import shutil
 import time
 from dataclasses import dataclass
@@ -60,6 +62,15 @@ def open_page(driver: Any, page: Path, timeout_s: float = WAIT_S) -> Opened:
             break
         time.sleep(0.05)
     return Opened(driver.get_log("browser"), ready)
+
+
+def page_data(page: Path) -> dict[str, Any]:
+    """The JSON a page draws its plots from (``#checkin-data``)."""
+    text = page.read_text(encoding="utf-8")
+    m = re.search(r'<script type="application/json" id="checkin-data">(.*?)</script>', text, re.S)
+    assert m is not None
+    data: dict[str, Any] = json.loads(m.group(1))
+    return data
 
 
 def problems(console: list[dict[str, Any]]) -> list[str]:

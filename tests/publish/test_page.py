@@ -14,7 +14,7 @@ from pathlib import Path
 import html5lib
 import numpy as np
 import pytest
-from pagekit import HOSTILE_NAMES, DemoWorld
+from pagekit import HOSTILE_NAMES, DemoWorld, page_data
 
 from analysis import cli, open_log
 from analysis.contract.folder import load_checkin
@@ -32,12 +32,6 @@ def _parse_strict(path: Path) -> None:
     """html5lib (the WHATWG parsing algorithm) in strict mode: any parse error raises."""
     html5lib.HTMLParser(strict=True, namespaceHTMLElements=False).parse(path.read_bytes())
 
-
-def _data(page: Path) -> dict:
-    text = page.read_text(encoding="utf-8")
-    m = re.search(r'<script type="application/json" id="checkin-data">(.*?)</script>', text, re.S)
-    assert m is not None
-    return json.loads(m.group(1))
 
 
 def _floats(b64: str) -> np.ndarray:
@@ -79,7 +73,7 @@ def test_the_bands_keep_every_extreme_of_the_logged_samples_and_name_its_seed(de
     names the run and seed that logged the lowest."""
     checkin = load_checkin(demo_world.checkin)
     template = load_template(checkin.path / "template.yaml")
-    fig = next(f for f in _data(demo_world.page)["figures"] if f["name"] == "s_min_J")
+    fig = next(f for f in page_data(demo_world.page)["figures"] if f["name"] == "s_min_J")
     spec = template.signals[template.figures["s_min_J"].signal]
     assert len(fig["bands"]) == 9
     for band in fig["bands"]:
@@ -116,7 +110,7 @@ def test_report_html_rebuilds_the_page_from_the_folder_alone(demo_world: DemoWor
     shutil.copytree(demo_world.checkin, copy)
     (copy / PAGE).unlink()
     assert cli.main(["report", str(copy), "--no-pdf", "--html"]) == 0
-    rebuilt, original = _data(copy / PAGE), _data(demo_world.page)
+    rebuilt, original = page_data(copy / PAGE), page_data(demo_world.page)
     assert rebuilt == original  # the same figures and distributions, byte for byte in the data
 
 
@@ -189,7 +183,7 @@ def test_the_hostile_names_are_in_the_page_as_text(hostile_checkin: Path) -> Non
     text = (hostile_checkin / PAGE).read_text(encoding="utf-8")
     assert "<img src=x" not in text and "window.__xss=2</script>" not in text.split('id="checkin-data"')[0]
     assert "&lt;img src=x onerror=&#34;window.__xss=1;alert(1)&#34;&gt;" in text
-    names = {b["variant"] for f in _data(hostile_checkin / PAGE)["figures"] for b in f["bands"]}
+    names = {b["variant"] for f in page_data(hostile_checkin / PAGE)["figures"] for b in f["bands"]}
     assert names == {"incumbent", *map(visible, HOSTILE_NAMES)}
     assert max(len(n) for n in names) == 5000
 

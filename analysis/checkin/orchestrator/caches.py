@@ -40,7 +40,8 @@ from analysis.schema.template import Template
 _NUMPY = orjson.OPT_SERIALIZE_NUMPY
 
 #: Bump when the figures drawn from the same results change: it keys the figure cache.
-FIGURES_VERSION = "7"  # 6: the page data beside each overlay; 7: reference lines in grey, not a palette colour
+FIGURES_VERSION = "8"  # 6: the page data beside each overlay; 7: reference lines in grey, not a palette colour;
+# 8: reference lines beneath the variants in their own patterns (plots.reference), no grey variant
 
 
 def _digest(parts: object) -> str:
