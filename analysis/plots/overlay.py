@@ -14,8 +14,10 @@ line inside a light band from the lowest to the highest value any run reached (`
 lines`` draws a thin line per run instead), so drawing grows with variants, not runs.
 
 Figures are made at the report's text width (:data:`WIDTH_IN`), every text at least
-:data:`MIN_PT` points, the legend below the axes in as many columns as fit: placed at the
-text width, nothing is scaled down and nothing is dead space. Any name prints literally
+:data:`MIN_PT` points, the legend below the axes in as many columns as fit (the report's
+first-page copy, ``compact``: beside the axes, so the plot gets the figure's height): placed at
+the text width, nothing is scaled down and nothing is dead space. When every variant has the
+same number of runs, the legend says it once (its title) rather than in every entry. Any name prints literally
 (:func:`analysis.plots.text.plain`). Output bytes are deterministic for the same data (no
 timestamps in the PDF), so re-placing unchanged figures changes nothing.
 """
@@ -141,11 +143,21 @@ def assign_styles(variants: Sequence[str], incumbent: str, dashed: Collection[st
     return styles
 
 
-def legend_label(variant: str, runs: int, incumbent: bool) -> str:
+def legend_label(variant: str, runs: int, incumbent: bool, say_runs: bool = True) -> str:
+    """A variant's legend entry: its (shortened) name, ``incumbent`` when its name does not say
+    so, and its run count when it has several and the legend's title does not say it for all
+    (``say_runs`` false)."""
     label = short_name(variant, LEGEND_NAME)
     extra = [x for x in ("incumbent" if incumbent and variant != "incumbent" else "",
-                         f"{runs} runs" if runs > 1 else "") if x]
+                         f"{runs} runs" if runs > 1 and say_runs else "") if x]
     return plain(label + (f" ({', '.join(extra)})" if extra else ""))
+
+
+def runs_title(runs: Sequence[int]) -> str:
+    """The legend's title when every variant has the same number of runs, more than one
+    (``5 runs a variant``); else ``""`` (each entry says its own)."""
+    counts = set(runs)
+    return f"{counts.pop()} runs a variant" if len(counts) == 1 and min(runs) > 1 else ""
 
 
 def chars(width_in: float, pt: float) -> int:
@@ -243,23 +255,27 @@ def _zoom_ylim(ax: Axes, bands: Sequence[Band], xlim: tuple[float, float], log: 
         ax.set_ylim(lo - pad, hi + pad)
 
 
-def _overlay(req: FigureRequest, styles: dict[str, Style]) -> Figure:
-    # Fixed geometry, computed from the text it holds: tight_layout and a "best" legend search
-    # were most of the drawing time, and the legend below the axes hides no trace.
-    plt = pyplot()
-    order = _variant_order(req, styles)
-    bands = _bands(req, order) if req.seeds == "band" else {}
-    runs = {v: sum(1 for s in req.series if s.variant == v) for v in order}
-    log = req.yscale == "log"
-    handles: list[Any] = []
-    labels: list[str] = []
+@dataclass(frozen=True)
+class _Legend:
+    handles: list[Any]
+    labels: list[str]
+    title: str
+
+
+def _legend_entries(req: FigureRequest, styles: dict[str, Style], order: Sequence[str],
+                    runs: dict[str, int]) -> _Legend:
+    """The variants in ``order``, then the shaded window and the floors (each in its own
+    reference style, :mod:`analysis.plots.reference`)."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
+    title = runs_title([runs[v] for v in order])
+    handles: list[Any] = []
+    labels: list[str] = []
     for v in order:
         st = styles[v]
         handles.append(Line2D([], [], color=st.colour, ls=st.linestyle, lw=st.linewidth))
-        labels.append(legend_label(v, runs[v], st.colour == INCUMBENT_COLOUR))
+        labels.append(legend_label(v, runs[v], st.colour == INCUMBENT_COLOUR, say_runs=not title))
     if req.shade:
         handles.append(Patch(color="#cccccc", alpha=0.5, lw=0))
         labels.append(plain(short_name(req.shade_label, 60)))
@@ -267,15 +283,62 @@ def _overlay(req: FigureRequest, styles: dict[str, Style]) -> Figure:
         if label:
             handles.append(Line2D([], [], **reference.floor(k).matplotlib()))
             labels.append(plain(short_name(label, 60)))
-    cols, rows = legend_layout(labels)
+    return _Legend(handles, labels, title)
+
+
+#: Legend keywords shared by both layouts (8 pt entries, no frame, a left-aligned title).
+_LEGEND_KW: dict[str, Any] = {"fontsize": TICK_PT, "title_fontsize": TICK_PT, "alignment": "left", "frameon": False,
+                              "borderaxespad": 0.0, "handlelength": 2.2, "columnspacing": 1.2}
+#: Rows of a legend beside the first page's axes before it goes below them (its height then
+#: passes the plot's by more than the x axis' labels).
+BESIDE_ROWS = 14
+
+
+def _beside(fig: Figure, legend: _Legend, left_in: float, right_in: float, bottom_in: float,
+            axes_in: float) -> tuple[float, float]:
+    """The legend in one column at the figure's right edge, top-aligned with the axes: the
+    figure's height (the legend's, when taller than the axes and the x axis' labels) and the
+    legend's width in inches, measured from its drawn text."""
+    title = wrap(legend.title, 24) if legend.title else None
+    leg = fig.legend(legend.handles, legend.labels, loc="upper right", bbox_to_anchor=(1.0, 1.0), ncol=1,
+                     title=title, **_LEGEND_KW)
+    box = leg.get_window_extent(fig.canvas.get_renderer())
+    width_in, height_in = box.width / fig.dpi, box.height / fig.dpi
+    fig.set_size_inches(WIDTH_IN, max(axes_in + bottom_in + 0.08, height_in + 0.1))
+    leg.set_bbox_to_anchor((1.0 - right_in / WIDTH_IN, 1.0 - 0.04 / fig.get_size_inches()[1]))
+    return fig.get_size_inches()[1], width_in
+
+
+def _overlay(req: FigureRequest, styles: dict[str, Style]) -> Figure:
+    # Fixed geometry, computed from the text it holds: tight_layout and a "best" legend search
+    # were most of the drawing time, and the legend below (or beside) the axes hides no trace.
+    plt = pyplot()
+    order = _variant_order(req, styles)
+    bands = _bands(req, order) if req.seeds == "band" else {}
+    runs = {v: sum(1 for s in req.series if s.variant == v) for v in order}
+    log = req.yscale == "log"
+    legend = _legend_entries(req, styles, order, runs)
     title = "" if req.compact else wrap(plain(req.title), chars(WIDTH_IN - 0.9, TITLE_PT))
     title_in = (TITLE_PT * 1.35 * (title.count("\n") + 1) + 6) / 72 if title else 0.08
     axes_in, bottom_in, left_in, right_in = (1.5 if req.compact else 2.1), 0.48, 0.80, 0.15
-    legend_in = rows * TICK_PT * 1.55 / 72 + (0.08 if rows else 0.0)
-    height = title_in + axes_in + bottom_in + legend_in + 0.05
-    fig = plt.figure(figsize=(WIDTH_IN, height), dpi=PNG_DPI)
-    ax = fig.add_axes((left_in / WIDTH_IN, (legend_in + bottom_in) / height,
-                       1 - (left_in + right_in) / WIDTH_IN, axes_in / height))
+    n_entries = len(legend.labels) + (1 + legend.title.count("\n") if legend.title else 0)
+    if req.compact and legend.handles and n_entries <= BESIDE_ROWS:
+        fig = plt.figure(figsize=(WIDTH_IN, axes_in + bottom_in + title_in), dpi=PNG_DPI)
+        height, legend_w = _beside(fig, legend, left_in, 0.02, bottom_in, axes_in)
+        axes_in = height - bottom_in - title_in
+        ax = fig.add_axes((left_in / WIDTH_IN, bottom_in / height,
+                           1 - (left_in + legend_w + 0.2) / WIDTH_IN, axes_in / height))
+    else:
+        cols, rows = legend_layout(legend.labels)
+        rows += 1 + legend.title.count("\n") if legend.title and legend.handles else 0
+        legend_in = rows * TICK_PT * 1.55 / 72 + (0.08 if rows else 0.0)
+        height = title_in + axes_in + bottom_in + legend_in + 0.05
+        fig = plt.figure(figsize=(WIDTH_IN, height), dpi=PNG_DPI)
+        ax = fig.add_axes((left_in / WIDTH_IN, (legend_in + bottom_in) / height,
+                           1 - (left_in + right_in) / WIDTH_IN, axes_in / height))
+        if legend.handles:
+            fig.legend(legend.handles, legend.labels, loc="lower left", bbox_to_anchor=(left_in / WIDTH_IN - 0.01, 0.01),
+                       ncol=cols, title=legend.title or None, **_LEGEND_KW)
     for t0, t1 in req.shade:
         ax.axvspan(t0, t1, color="#cccccc", alpha=0.35, lw=0, zorder=0)
     span = _span(list(bands.values()), log)
@@ -309,9 +372,6 @@ def _overlay(req: FigureRequest, styles: dict[str, Style]) -> Figure:
     if title:
         fig.text(left_in / WIDTH_IN, 1 - 3 / 72 / height, title, fontsize=TITLE_PT, ha="left", va="top")
     ax.grid(True, which="major", alpha=0.3)
-    if handles:
-        fig.legend(handles, labels, loc="lower left", bbox_to_anchor=(left_in / WIDTH_IN - 0.01, 0.01), ncol=cols,
-                   fontsize=TICK_PT, frameon=False, borderaxespad=0.0, handlelength=2.2, columnspacing=1.2)
     return fig
 
 

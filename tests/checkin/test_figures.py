@@ -69,7 +69,15 @@ def test_seeds_are_one_median_line_and_band_or_a_line_each_on_request() -> None:
                                rtol=1e-9)
     assert len(fig.axes[0].collections) >= 3  # a band per variant (its runs differ)
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert "low_onset (4 runs)" in legend and legend.count("low_onset (4 runs)") == 1
+    # every variant has 4 runs: the legend's title says it once, each entry is the variant's name
+    assert fig.legends[0].get_title().get_text() == "4 runs a variant"
+    assert legend[:3] == ["incumbent", "low_onset", "wide"]
+    matplotlib.pyplot.close(fig)
+    uneven = F.FigureRequest(**{**req.__dict__, "series": tuple(s for s in req.series if s.run != "wide_s3")})
+    fig = F.FIGURE_KINDS["overlay"](uneven, styles)  # one run of 'wide' missing: each entry says its own count
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert legend[:3] == ["incumbent (4 runs)", "low_onset (4 runs)", "wide (3 runs)"]
+    assert fig.legends[0].get_title().get_text() == ""
     matplotlib.pyplot.close(fig)
     fig = F.FIGURE_KINDS["overlay"](_request("linear", seeds=4, mode="lines"), styles)
     assert len(_data_lines(fig)) == 12  # a thin line per run, on request
@@ -126,3 +134,30 @@ def test_a_log_axis_of_under_two_decades_keeps_its_label_inside_the_figure() -> 
         label = fig.axes[0].yaxis.label.get_window_extent(renderer)
         assert label.x0 >= 0, (compact, label)
         F.pyplot().close(fig)
+
+
+def test_the_first_pages_copy_gives_the_plot_the_height_with_its_legend_beside_it() -> None:
+    """At the demo's nine variants and five runs each, the legend below a short plot was taller
+    than the plot (two columns of six rows under 1.5 in); beside it, the plot spans the figure's
+    height and the figure is lower, so page 1 holds it under the headline table."""
+    t = np.linspace(0, 60, 600)
+    names = ["incumbent", "floor_0p010", "floor_0p030", "floor_0p035", "floor_0p070", "incumbent_off", "low_onset",
+             "low_onset_damping_1em3", "low_onset_off"]
+    series = tuple(F.Series(v, f"{v}_s{k}", envelope(t, np.exp(-t * (i + 1) / 50) * (1 + 0.01 * k) + 1e-4))
+                   for i, v in enumerate(names) for k in range(5))
+    req = F.FigureRequest(name="s_min_J-page1", kind="overlay", title="", ylabel="s_min(J_oplus) [-]", yscale="log",
+                          series=series, shade=((12.0, 48.0),), shade_label="operational window",
+                          hlines=((0.025, "safety floor 0.025"),), compact=True)
+    fig = F.FIGURE_KINDS["overlay"](req, F.assign_styles(names, "incumbent", {"incumbent_off", "low_onset_off"}))
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    width, height = fig.get_size_inches()
+    axes = fig.axes[0].get_window_extent(renderer)
+    legend = fig.legends[0].get_window_extent(renderer)
+    assert legend.x0 >= axes.x1  # beside the plot, not under it
+    assert axes.height / fig.dpi >= 0.7 * height  # the plot gets the figure's height
+    assert height <= 2.4 and width == F.WIDTH_IN
+    assert legend.y0 >= 0 and legend.y1 <= height * fig.dpi and legend.x1 <= width * fig.dpi  # inside the figure
+    labels = [x.get_text() for x in fig.legends[0].get_texts()]
+    assert labels[:2] == ["incumbent", "floor_0p010"] and fig.legends[0].get_title().get_text() == "5 runs a variant"
+    F.pyplot().close(fig)
