@@ -302,7 +302,7 @@ def _beside(fig: Figure, legend: _Legend, left_in: float, right_in: float, botto
     title = wrap(legend.title, 24) if legend.title else None
     leg = fig.legend(legend.handles, legend.labels, loc="upper right", bbox_to_anchor=(1.0, 1.0), ncol=1,
                      title=title, **_LEGEND_KW)
-    box = leg.get_window_extent(fig.canvas.get_renderer())
+    box = leg.get_window_extent()  # laid out with the figure's own renderer
     width_in, height_in = box.width / fig.dpi, box.height / fig.dpi
     fig.set_size_inches(WIDTH_IN, max(axes_in + bottom_in + 0.08, height_in + 0.1))
     leg.set_bbox_to_anchor((1.0 - right_in / WIDTH_IN, 1.0 - 0.04 / fig.get_size_inches()[1]))
