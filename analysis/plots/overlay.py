@@ -300,8 +300,10 @@ def _beside(fig: Figure, legend: _Legend, left_in: float, right_in: float, botto
     figure's height (the legend's, when taller than the axes and the x axis' labels) and the
     legend's width in inches, measured from its drawn text."""
     title = wrap(legend.title, 24) if legend.title else None
+    # entries a little closer than below the axes (0.35 of the font, not 0.5): the demo's nine
+    # variants and two reference lines then stand no taller than the plot and its x axis
     leg = fig.legend(legend.handles, legend.labels, loc="upper right", bbox_to_anchor=(1.0, 1.0), ncol=1,
-                     title=title, **_LEGEND_KW)
+                     title=title, labelspacing=0.35, **_LEGEND_KW)
     box = leg.get_window_extent()  # laid out with the figure's own renderer
     width_in, height_in = box.width / fig.dpi, box.height / fig.dpi
     fig.set_size_inches(WIDTH_IN, max(axes_in + bottom_in + 0.08, height_in + 0.1))
