@@ -16,6 +16,7 @@ says why the PDF was skipped.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import re
 import shutil
@@ -60,8 +61,18 @@ from analysis.views.distributions import distribution_figure, zooms
 COMPILE_TIMEOUT_S = 180.0
 #: Metrics per block of the appendix table (a landscape page's width of columns).
 APPENDIX_COLUMNS = 12
-#: The deciding reason on page 1 is cut to this many characters (the claim's section has all).
-REASON_CHARS = 120
+#: Summary metrics per block of page 1's headline table: eight columns of 8 pt text (48 pt
+#: each) hold a change with its interval (``-85.6+-4.9%``: 46 pt; ``+1.00+-0.003``: 48 pt) or a
+#: spread with its mark (``+-1.2% (4/5)``: 47 pt) beside the variant column; more metrics take
+#: blocks of columns, variants grow down the page.
+HEADLINE_COLUMNS = 8
+#: The variant column's share of the text width on page 1: a 22-character name on two lines, a
+#: regime of one key (``targeting=off``) on one (the runs a variant flew say it once, in the
+#: header, when every variant flew as many).
+HEADLINE_NAME_WIDTH = 0.14
+#: The deciding reason on page 1 is cut to this many characters, two lines of its column (the
+#: claim's section has all).
+REASON_CHARS = 94
 #: A name (variant, claim id) is listed in full up to this many characters; the title printed
 #: up to :data:`TITLE_TEXT_LIMIT` (every other value up to render.TEX_TEXT_LIMIT).
 NAME_TEXT_LIMIT = 300
@@ -186,20 +197,32 @@ def _coloured_change(value: float | None, ref: float | None, direction: str | No
     return TexSafe(f"\\textcolor{{{'better' if better else 'worse'}}}{{{text}}}")
 
 
+def _two_digits(x: float) -> str:
+    """``x`` (>= 0, a percentage) to two significant digits, never in exponent form (``130``,
+    ``6.8``, ``0.031``); below 0.01 ``<0.01`` (a spread of a hundredth of a percent is none)."""
+    if x == 0 or not math.isfinite(x):
+        return f"{x:g}"
+    if x < 0.01:
+        return "$<$0.01"
+    decimals = 1 - math.floor(math.log10(x))
+    return f"{round(x, decimals):.{max(0, decimals)}f}"
+
+
 def _spread(value: float | None, interval: Interval | None) -> TexSafe | None:
-    """A value's interval half-width in percent of the value (``$\\pm$1.5\\,\\%``; absolute for a 0)."""
+    """A value's interval half-width in percent of the value (``$\\pm$1.5\\%``; absolute for a 0)."""
     if value is None or interval is None:
         return None
     if value == 0:
         return TexSafe(f"$\\pm${tex_num(interval.half_width, 2)}")
-    return TexSafe(f"$\\pm${interval.half_width / abs(value) * 100:.2g}\\,\\%")
+    return TexSafe(f"$\\pm${_two_digits(interval.half_width / abs(value) * 100)}\\%")
 
 
 def _headline(checkin: Checkin, verdicts: Sequence[Verdict], names: Names) -> dict[str, Any]:
     """Page 1's table: a row per variant (the incumbent first), a column per summary metric:
     the value (one notation per column) with the half-width of its 95 % interval over the
     variant's runs and, below it, the change against the incumbent with its interval's
-    (paired by seed when the two flew the same seeds)."""
+    (paired by seed when the two flew the same seeds). Past :data:`HEADLINE_COLUMNS` metrics
+    the columns come in blocks (``blocks``: each its columns and its rows' cells)."""
     metrics = [m for m in checkin.manifest.summary_metrics if m in checkin.metric_names] or checkin.metric_names[:8]
     inc = checkin.incumbent
     dirs = better_directions(checkin, verdicts)
@@ -216,14 +239,32 @@ def _headline(checkin: Checkin, verdicts: Sequence[Verdict], names: Names) -> di
                         "spreads": [_spread(h.value, iv) for h, iv in zip(mine, spreads, strict=True)],
                         "changes": [None if v == inc else _coloured_change(x, ref, dirs.get(m), checkin.change(v, m))
                                     for v, x in zip(checkin.variants, values, strict=True)]})
+    counts = {len(checkin.runs_of(v)) for v in checkin.variants}
+    runs_each = counts.pop() if len(counts) == 1 else None
     rows = []
     for i, v in enumerate(checkin.variants):
         runs = checkin.runs_of(v)
         regime = sorted({", ".join(f"{k}={r.regime.get(k, 'unknown')}" for k in checkin.regime_keys) for r in runs})
-        rows.append({"name": names(v), "incumbent": v == inc, "n": len(runs), "regime": "; ".join(regime),
-                     "cells": [{"value": c["values"][i], "spread": c["spreads"][i], "change": c["changes"][i],
-                                "mark": c["marks"][i]} for c in columns]})
-    return {"columns": columns, "rows": rows, "excluded": exclusion_note(heads, names), "legend": MARK_LEGEND}
+        # a mark every value of the row carries (a damaged run: left out of all) is said once, by the name
+        marks = {c["marks"][i] for c in columns}
+        row_mark = marks.pop() if len(marks) == 1 else ""
+        rows.append({"name": names(v), "incumbent": v == inc, "n": None if runs_each else len(runs),
+                     "regime": "; ".join(regime), "mark": row_mark})
+    # blocks of at most HEADLINE_COLUMNS columns, as even as they come (10 metrics: 5 + 5, not 8 + 2)
+    n_blocks = max(1, math.ceil(len(columns) / HEADLINE_COLUMNS))
+    size = math.ceil(len(columns) / n_blocks) if columns else 0
+    blocks = []
+    for start in range(0, max(len(columns), 1), max(size, 1)):
+        cols = columns[start:start + size]
+        # the value columns share what the variant column leaves, their padding (2 \tabcolsep each,
+        # the outer ones dropped by @{}) taken from it: the table is exactly the text width
+        width = TexSafe(f"\\dimexpr {1 - HEADLINE_NAME_WIDTH:.3f}\\linewidth/{max(1, len(cols))} - 2\\tabcolsep\\relax")
+        blocks.append({"columns": cols, "width": width, "first": start == 0,
+                       "rows": [{**r, "cells": [{"value": c["values"][i], "spread": c["spreads"][i], "change": c["changes"][i],
+                                                 "mark": "" if r["mark"] else c["marks"][i]} for c in cols]}
+                                for i, r in enumerate(rows)]})
+    return {"columns": columns, "blocks": blocks, "excluded": exclusion_note(heads, names), "legend": MARK_LEGEND,
+            "name_width": TexSafe(f"{HEADLINE_NAME_WIDTH:.3f}\\linewidth"), "runs_each": runs_each}
 
 
 def _appendix(checkin: Checkin, names: Names) -> list[dict[str, Any]]:
@@ -385,10 +426,6 @@ def build_context(checkin: Checkin, verdicts: Sequence[Verdict], recorded: bool,
         "checkin_tool_version": m.tool_version, "checkin_git_commit": m.git_commit,
         "report": stamp(), "schema_version": m.schema_version,
     }
-    n_cols = len(headline_table["columns"])
-    # the value columns share what the variant column (0.2) leaves, their padding (2 \tabcolsep each,
-    # the outer ones dropped by @{}) taken from it: the table is exactly the text width
-    context["headline_width"] = TexSafe(f"\\dimexpr 0.8\\linewidth/{max(1, n_cols)} - 2\\tabcolsep\\relax")
     context["names"] = names.listing()  # last: every name above has been printed
     return context
 

@@ -286,18 +286,34 @@ def tex_change(value: Any, ref: Any) -> TexSafe:
 
 def tex_change_interval(value: Any, ref: Any, half_width: Any) -> TexSafe:
     """:func:`tex_change` with the half-width of the change's interval in the unit the change
-    prints in: percentage points of ``ref`` (``$+10.7\\pm0.4$\\,\\%``), the metric's unit
-    when ``ref`` is 0 (``$+0.46\\pm0.0044$``); a ratio (past tenfold) or a change without an
-    interval (``half_width`` None) prints as :func:`tex_change` does."""
+    prints in: percentage points of ``ref`` (``$+10.7$\\allowbreak${\\pm}0.4$\\%``: one
+    decimal, none from 100 points or a half-width of 10 on, ``$-100{\\pm}0$\\%``), the metric's
+    unit when ``ref`` is 0, the half-width to the change's last digit (``$+0.46{\\pm}0.04$``,
+    ``$+1.0{\\pm}0.0$``; one significant digit beside a power of ten); a
+    ratio (past tenfold) or a change without an interval (``half_width`` None) prints as
+    :func:`tex_change` does. Tight (no space around the signs): eight of them side by side fit
+    page 1's width in 8 pt; one that does not fit its column breaks before its ``\\pm``."""
     v, r, h = _finite(value), _finite(ref), _finite(half_width)
     if v is None or r is None or h is None:
         return tex_change(value, ref)
     if r == 0:
-        return TexSafe(f"\\mbox{{${'+' if v > 0 else ''}{_math(tex_num(v, 2))}{{\\pm}}{_math(tex_num(h, 2))}$}}")
+        text = _math(tex_num(v, 2))
+        # the half-width to the change's last digit, as a percentage's is to its one decimal
+        decimals = len(text.partition(".")[2]) if "\\times" not in text else None
+        half = _math(tex_num(h, 1)) if decimals is None else f"{h:.{decimals}f}"
+        return _pm(f"{'+' if v > 0 else ''}{text}", half, "")
     ratio = v / r
     if 0.1 <= ratio <= 10 or v == 0:
-        return TexSafe(f"\\mbox{{${(v - r) / abs(r) * 100:+.1f}{{\\pm}}{h / abs(r) * 100:.1f}$\\,\\%}}")
+        points, half = (v - r) / abs(r) * 100, h / abs(r) * 100
+        d = 1 if abs(points) < 99.95 and half < 9.95 else 0
+        return _pm(f"{points:+.{d}f}", f"{half:.{d}f}", "\\%")
     return tex_change(value, ref)
+
+
+def _pm(change: str, half: str, unit: str) -> TexSafe:
+    """``change{\\pm}half unit`` in one line where its column has the room, else broken before
+    the ``\\pm`` (each part kept whole)."""
+    return TexSafe(f"\\mbox{{${change}$}}\\allowbreak\\mbox{{${{\\pm}}{half}${unit}}}")
 
 
 def _math(tex: str) -> str:

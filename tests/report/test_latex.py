@@ -49,8 +49,10 @@ def test_report_layout_and_content(checkin_dir: Path) -> None:
     assert header.index("coverage") < header.index("pe\\brevechar{95}p99")
     # numbers come from metrics.json: 0.107 vs 0.178 is -39.9 %; on one run each the change has
     # no interval, so it is not coloured as better (the seeded test below is)
-    assert "{\\scriptsize $-39.9$\\,\\%}" in page1 and "\\textcolor{better}{$-39.9$" not in page1
-    assert "targeting=on, 1 run}" in page1 and "fly at least 3 runs per side" in page1
+    assert "\\par $-39.9$\\,\\%" in page1 and "\\textcolor{better}{$-39.9$" not in page1
+    # damping_seeds flew five runs, the others one: each row says its own
+    assert "\\newline targeting=on, 1 run &" in page1 and "\\newline targeting=on, 5 runs &" in page1
+    assert "fly at least 3 runs per side" in page1
     # the claims' sections, each with its distribution figure drawn from distributions.json
     section = rest.split(tex_escape("low_onset_beats_incumbent"), 1)[1].split("\\subsection{")[0]
     assert "\\REJECT{}" in section and "FAILS" in section
@@ -79,11 +81,13 @@ def test_page1_shows_each_value_with_its_spread_and_each_change_with_its_interva
     gentle = [s["pe_p99"] for s in variants["gentle"]["seeds"]]
     half = stats.ttest_1samp(inc, 0).confidence_interval(0.95)
     spread = (half.high - half.low) / 2 / (sum(inc) / 5) * 100
-    assert f"$\\pm${spread:.2g}\\,\\%" in page1 and "targeting=on, 5 runs}" in page1
+    # every variant flew five runs: the header says it once, the rows their regime
+    assert f"$\\pm${spread:.2g}\\%" in page1 and "variant, 5 runs each &" in page1 and "\\newline targeting=on &" in page1
     ci = stats.ttest_rel(gentle, inc).confidence_interval(0.95)
     ref = sum(inc) / 5
     change = (sum(gentle) / 5 - ref) / ref * 100
-    assert f"\\textcolor{{better}}{{\\mbox{{${change:+.1f}{{\\pm}}{(ci.high - ci.low) / 2 / ref * 100:.1f}$\\,\\%}}}}" in page1
+    half_points = (ci.high - ci.low) / 2 / ref * 100
+    assert f"\\textcolor{{better}}{{\\mbox{{${change:+.1f}$}}\\allowbreak\\mbox{{${{\\pm}}{half_points:.1f}$\\%}}}}" in page1
     # damping_seeds scatters around the incumbent: its pe_p99 change's interval holds 0, black
     damping = next(line for line in page1.splitlines() if line.startswith("\\texttt{damping\\brevechar{95}seeds}"))
     assert "\\textcolor" not in damping.split("&")[2]
