@@ -204,8 +204,9 @@ def _two_digits(x: float) -> str:
         return f"{x:g}"
     if x < 0.01:
         return "$<$0.01"
+    x = float(f"{x:.2g}")  # rounded first: 0.0996 is 0.10, not 0.100
     decimals = 1 - math.floor(math.log10(x))
-    return f"{round(x, decimals):.{max(0, decimals)}f}"
+    return f"{x:.{max(0, decimals)}f}"
 
 
 def _spread(value: float | None, interval: Interval | None) -> TexSafe | None:
