@@ -300,8 +300,8 @@ def tex_change_interval(value: Any, ref: Any, half_width: Any) -> TexSafe:
         text = _math(tex_num(v, 2))
         # the half-width to the change's last digit, as a percentage's is to its one decimal
         decimals = len(text.partition(".")[2]) if "\\times" not in text else None
-        half = _math(tex_num(h, 1)) if decimals is None else f"{h:.{decimals}f}"
-        return _pm(f"{'+' if v > 0 else ''}{text}", half, "")
+        half_text = _math(tex_num(h, 1)) if decimals is None else f"{h:.{decimals}f}"
+        return _pm(f"{'+' if v > 0 else ''}{text}", half_text, "")
     ratio = v / r
     if 0.1 <= ratio <= 10 or v == 0:
         points, half = (v - r) / abs(r) * 100, h / abs(r) * 100
