@@ -94,8 +94,12 @@ def test_the_installed_tool_runs_the_demo_and_a_users_logs_in_an_empty_folder(in
     # a user's own logs and template, in a folder of their own
     user = tmp_path / "user"
     (user / "runs").mkdir(parents=True)
+    flown = project / "logs" / "demo" / "inspection"
     for variant in ("incumbent", "low_onset", "incumbent_off", "low_onset_off"):
-        shutil.copyfile(project / "logs" / "demo" / "inspection" / f"{variant}.mcap", user / "runs" / f"{variant}.mcap")
+        seeds = sorted(flown.glob(f"{variant}_s*.mcap"))  # DIR/<variant>_s<seed>.mcap: the demo flies several seeds
+        assert len(seeds) >= 3, sorted(p.name for p in flown.iterdir())
+        for log in seeds:
+            shutil.copyfile(log, user / "runs" / log.name)
     from analysis.resources import DEMO_TEMPLATE
 
     text = DEMO_TEMPLATE.read_text().replace("  path: logs/demo/inspection", "  path: runs")
