@@ -7,9 +7,10 @@ user would bring them.
 For each: ``info`` exits 0 with no damage and exactly the gaps reviewed by eye (README); every
 decoded value equals the reference decoders' (mcap-ros2-support, json); ``init`` writes the
 starter committed under tests/data/real_starters/ (reviewed by eye; ``BREVE_UPDATE_STARTERS=1``
-rewrites them), which loads and runs with exit 0; no metric reduces a time field; each topic
-signal's tolerance is 5 typical periods of its own topic (or holds a state for the run); joints
-are by name; metrics of the clock topic's signals equal numpy on the reference decode.
+rewrites them), which loads and runs with exit 0; no metric reduces a time field; no signal
+writes a tolerance and the run aligns each by the one rule (a sampled one within 5 typical
+periods of its own topic, recomputed here); joints are by name;
+metrics of the clock topic's signals equal numpy on the reference decode.
 """
 from __future__ import annotations
 
@@ -192,27 +193,36 @@ def test_init_writes_the_reviewed_starter_which_runs(name: str, tmp_path: Path, 
     topic_signals = {n: s for n, s in template.signals.items() if s.kind == "topic"}
     for s in topic_signals.values():
         assert s.field is not None and not TIME_LEAVES & set(s.field.split(".")), s
-        assert s.tolerance_s is not None
     for r in records:  # no time field reduced: no value of an epoch's magnitude
         assert r["value"] is None or abs(r["value"]) < 1e8, r
-    _tolerances_are_the_topics_own(path, topic_signals)
+    _aligned_by_the_rule(path, template, topic_signals)
     _clock_metrics_equal_numpy(path, template, records)
 
 
-def _tolerances_are_the_topics_own(path: Path, signals: dict) -> None:
-    """5 typical periods (the time-weighted median interval, computed here) of the signal's own
-    topic, rounded up to 3 digits; a held one (align: previous) lasts at least the log."""
+def _aligned_by_the_rule(path: Path, template, signals: dict) -> dict:
+    """The starter writes no tolerance (nor ``align``): the run aligns each signal by the one
+    rule, which gives a sampled signal 5 typical periods of its own topic (the time-weighted
+    median interval, computed here with numpy) and a state or a one-shot topic no bound."""
+    from analysis.checkin.signals import evaluate_signals, is_latched
     from analysis.ingest import open_log
 
     log = open_log(path, cache_dir=False)
+    latched = {c.topic for c in log.channels if is_latched(c.metadata)}
+    sig = evaluate_signals(template, log.arrays, source=str(path), read=log.read, latched=latched)
     for name, s in signals.items():
+        assert s.tolerance_s is None and s.align is None, name
+        rule = sig.rules[name]
         t = np.sort(log.log_times(s.topic))
-        if s.align == "previous" or len(t) <= 2:
-            assert s.tolerance_s >= (int(t[-1]) - int(t[0])) * 1e-9, name
+        if rule.kind != "sampled":
+            logged = log.arrays(s.topic).get(s.field)  # text, a flag, an 8- or 16-bit integer: a state
+            state = logged is not None and (logged.dtype.kind in "bO" or (logged.dtype.kind in "iu"
+                                                                          and logged.dtype.itemsize <= 2))
+            assert rule.tolerance_ns is None and (s.hold or s.topic in latched or len(np.unique(t)) == 1 or state), name
             continue
         d = np.sort(np.diff(t).astype(np.float64))
-        period = d[np.searchsorted(np.cumsum(d), d.sum() / 2)] * 1e-9
-        assert 5 * period <= s.tolerance_s <= 5 * period * 1.01, (name, s.tolerance_s, period)
+        period = d[np.searchsorted(np.cumsum(d), d.sum() / 2)]
+        assert rule.tolerance_ns == pytest.approx(5 * period, rel=1e-9, abs=1), (name, rule, period)
+    return sig.rules
 
 
 def _clock_metrics_equal_numpy(path: Path, template, records: list[dict]) -> None:

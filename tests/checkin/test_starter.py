@@ -16,6 +16,7 @@ import pytest
 import yaml
 from mcap.writer import Writer
 
+from analysis.checkin.signals import evaluate_signals
 from analysis.checkin.starter import StarterError, starter_text
 from analysis.cli import EXIT_ERROR, EXIT_OK
 from analysis.cli import main as cli_main
@@ -85,8 +86,8 @@ def test_the_demo_logs(demo_logs: Path, tmp_path: Path, capsys) -> None:
 def test_the_pickplace_logs_standard_ros2_messages(pickplace_logs: Path, tmp_path: Path, capsys) -> None:
     out, got = _init_and_run(tmp_path, sorted(pickplace_logs.glob("*.mcap")), capsys)
     text = out.read_text()
-    assert "field: position, names: name, select: panda_joint1, unit: rad, tolerance_s:" in text  # by name, in rad
-    assert "field: pose.position, unit: m, tolerance_s:" in text  # geometry_msgs positions in m
+    assert "field: position, names: name, select: panda_joint1, unit: rad}" in text  # by name, in rad
+    assert "field: pose.position, unit: m}" in text  # geometry_msgs positions in m
     assert "place: {signal: task_phase_data, equals: place}" in text
     assert "shelf (near, far)" in text or "shelf (far, near)" in text
     assert got["raw"]["experiment"] == "pickplace"  # the metadata's campaign, not the folder "logs"
@@ -202,28 +203,49 @@ def test_text_is_a_phase_only_with_few_values_that_persist(tmp_path: Path, capsy
     assert "log_line" not in got["raw"]["signals"] and "battery_location" not in got["raw"]["signals"]
 
 
-def test_every_signal_has_the_tolerance_of_its_own_topic(tmp_path: Path, capsys) -> None:
-    """5 typical periods of each topic (computed here from the log times with numpy); a
-    one-message (latched) topic and a state hold for the whole run (before: one tolerance,
-    the slowest topic's)."""
+def test_every_signal_is_aligned_by_the_one_rule_and_the_starter_writes_only_what_it_lacks(tmp_path: Path,
+                                                                                          capsys) -> None:
+    """The starter asks the check-in's alignment rule (analysis.checkin.signals.alignment_rule)
+    and writes no tolerance: each sampled signal gets 5 typical periods of its own topic
+    (computed here from the log times with numpy), the one-message topic is a constant (a value
+    from the clock's first sample on), and ``hold: true`` only on what the rule would sample but
+    is a state: an int64 mode (JSON integers) and a topic logged twice. (Before: a copy of the
+    rule wrote long explicit tolerances for both, which made the one-message topic a sampled
+    signal with no value before its message, and one tolerance in ``alignment`` for every other
+    signal, the clock's.)"""
     topics = {
         "/fast": [(k * 2_000_000, {"a": float(np.sin(k / 9))}) for k in range(2000)],
         "/slow": [(k * 250_000_000, {"b": float(k)}) for k in range(16)],
         "/mode": [(k * 100_000_000, {"mode": k // 10 % 3}) for k in range(40)],
         "/calibration": [(5, {"gain": 2.5})],
+        "/limits": [(1_000_000_000, {"max_v": 1.5}), (2_000_000_000, {"max_v": 1.25})],
     }
     p = _json_log(tmp_path / "rates.mcap", topics)
     out, got = _init_and_run(tmp_path, [p], capsys)
-    every = _every_signal(out.read_text())  # the commented candidates too
-    assert set(every) == {"fast_a", "slow_b", "mode_mode", "calibration_gain"}
+    text = out.read_text()
+    every = _every_signal(text)  # the commented candidates too
+    assert set(every) == {"fast_a", "slow_b", "mode_mode", "calibration_gain", "limits_max_v"}
+    assert "tolerance_s" not in got["raw"]["alignment"]
+    assert not any(key in s for s in every.values() for key in ("tolerance_s", "align")), every
+    assert {n for n, s in every.items() if s.get("hold")} == {"mode_mode", "limits_max_v"}
+
+    raw = dict(got["raw"], signals=every)  # every candidate enabled, as a user would
+    template = load_template(_written(tmp_path / "all.yaml", raw))
     log = open_log(p, cache_dir=False)
-    for name, s in every.items():
-        period = float(np.median(np.diff(log.log_times(s["topic"])))) * 1e-9 if s["topic"] != "/calibration" else None
-        if s["topic"] in ("/mode", "/calibration"):
-            assert s["tolerance_s"] >= 3.998, name  # held: the whole run
-        else:
-            assert s["tolerance_s"] == pytest.approx(5 * period, rel=1e-3), name
-    assert got["raw"]["signals"]["fast_a"]["tolerance_s"] == pytest.approx(0.01)
+    sig = evaluate_signals(template, log.arrays, source=str(p), read=log.read)
+    for name in ("fast_a", "slow_b"):
+        period = float(np.median(np.diff(log.log_times(every[name]["topic"]))))
+        assert sig.rules[name].kind == "sampled" and sig.rules[name].tolerance_ns == pytest.approx(5 * period), name
+    assert sig.rules["mode_mode"].kind == "state" and sig.rules["limits_max_v"].kind == "state"
+    assert sig.rules["calibration_gain"].kind == "constant"
+    assert sig.n_unaligned["calibration_gain"] == 0 and np.all(sig.values["calibration_gain"] == 2.5)
+    first = np.searchsorted(sig.t_ns, 1_000_000_000)  # a held state has no value before its first message
+    assert np.isnan(sig.values["limits_max_v"][:first]).all() and np.isfinite(sig.values["limits_max_v"][first:]).all()
+
+
+def _written(path: Path, raw: dict) -> Path:
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    return path
 
 
 # --- runs, the experiment, logs that say little ---------------------------------------------

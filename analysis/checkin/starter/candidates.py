@@ -15,6 +15,12 @@ Each candidate has a role, which decides whether it can be active and what a met
 - ``state``: bools and integers with few values (modes, flags, enums): held, never a metric;
 - ``constant``, ``text``: a field that never changes, free text (log lines): listed, not active.
 
+Each candidate is aligned by the check-in's own rule (:func:`analysis.checkin.signals.alignment_rule`,
+asked with the topic's log times and the values the run will see): the starter writes no
+tolerance, and ``hold: true`` only where the rule would sample what the starter judges a state
+(an ``int32`` mode, a flag picked by name) or a topic published twice (one log time is a
+constant already).
+
 Never candidates: time-like fields (stamps, ``timestamp``, fields whose values run with the log
 clock: epoch seconds or nanoseconds, elapsed time), frame ids, covariances, and sequences that no
 name array indexes. They may still be a signal's ``time:`` (a stamp), which the topic's comment
@@ -27,7 +33,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from analysis.checkin.starter.facts import TopicFacts, default_tolerance_s
+from analysis.checkin.fields import FieldError, field_values
+from analysis.checkin.signals import alignment_rule, is_state, period_ns
+from analysis.checkin.starter.facts import TopicFacts
 from analysis.checkin.starter.text import ident, shown
 from analysis.ingest.info import string_rows
 
@@ -219,10 +227,11 @@ def _topic_base(topic: str) -> str:
 class _Topic:
     """The candidates of one topic, built field by field."""
 
-    def __init__(self, facts: TopicFacts, cols: Columns, longest_log_ns: int) -> None:
-        self.facts, self.cols, self.longest = facts, cols, longest_log_ns
+    def __init__(self, facts: TopicFacts, cols: Columns) -> None:
+        self.facts, self.cols = facts, cols
         self.base = _topic_base(facts.topic)
         self.t = cols.get("log_time_ns", np.zeros(0, np.int64))
+        self.period = period_ns(self.t)  # as the run computes it, once per topic
         self.out: list[Candidate] = []
         self.time_fields: list[str] = []
         self.stamps: set[str] = set()
@@ -235,10 +244,21 @@ class _Topic:
         unit = unit_of(self.facts.schema, key)
         if unit:
             spec["unit"] = unit
-        if held:
-            spec["align"] = "previous"
-        spec["tolerance_s"] = default_tolerance_s(self.facts, held=held, longest_log_ns=self.longest)
+        if (held or self.facts.one_shot) and self.sampled(key, by_name="names" in extra):
+            spec["hold"] = True
         return spec
+
+    def sampled(self, key: str, *, by_name: bool) -> bool:
+        """Whether the alignment rule samples ``key`` (within its topic's periods) rather than
+        holding it, judged on the values the run will align (a selection by name: float64)."""
+        values = np.zeros(0)
+        if not by_name:
+            try:
+                values = field_values(self.cols, key).values
+            except FieldError:
+                pass
+        rule = alignment_rule(self.t, state=is_state(values), latched=self.facts.latched, period=self.period)
+        return rule.kind == "sampled"
 
     def add(self, role: str, name_parts: tuple[str, ...], spec: dict[str, object], comment: str,
             values: list[str] | None = None, ndim: int = 1) -> None:
@@ -254,10 +274,10 @@ class _Topic:
         return bool(v.size == 0 or np.all(v == v[0])) if col.ndim == 1 else bool(v.size == 0 or np.all(v == v[:1]))
 
 
-def candidates(facts: TopicFacts, cols: Columns, longest_log_ns: int = 0) -> TopicCandidates:
+def candidates(facts: TopicFacts, cols: Columns) -> TopicCandidates:
     """The signal candidates of one decoded topic (see the module docstring), at most
     :data:`PER_TOPIC` (the first ones in the message's order; the rest are counted)."""
-    top = _Topic(facts, cols, longest_log_ns)
+    top = _Topic(facts, cols)
     keys = [k for k in cols if k != "log_time_ns" and k.isprintable()]  # a template cannot name the others
     top.stamps = _stamp_prefixes(keys)
     used: set[str] = set()

@@ -1,11 +1,13 @@
 """One topic as the starter sees it before decoding anything: its schema, its timing from the
-index, how relevant it is; and the rule for a signal's default alignment tolerance."""
+index, how relevant it is. (How each of its signals is aligned is the check-in's own rule,
+:func:`analysis.checkin.signals.alignment_rule`: the starter asks it, see
+:mod:`analysis.checkin.starter.candidates`.)"""
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
 
-from analysis.ingest.timing import GAP_FACTOR, Timing
+from analysis.ingest.timing import Timing
 
 #: schemas of the ROS infrastructure: their fields are not what a check-in measures
 INFRASTRUCTURE = ("tf2_msgs/", "rcl_interfaces/", "rosgraph_msgs/", "rosbag2_interfaces/", "diagnostic_msgs/",
@@ -16,10 +18,7 @@ INFRASTRUCTURE_TOPICS = ("/tf", "/tf_static", "/rosout", "/rosout_agg", "/parame
 BLOBS = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage", "sensor_msgs/msg/PointCloud2",
          "nav_msgs/msg/OccupancyGrid", "foxglove.RawImage", "foxglove.CompressedImage", "foxglove.CompressedVideo",
          "foxglove.PointCloud", "foxglove.Grid", "foxglove.VoxelGrid")
-#: a signal's default tolerance is this many typical periods of its own topic: as many as make a
-#: gap (``checkin info``), so a clock tick finds no sample exactly where the topic has a gap
-TOLERANCE_PERIODS = GAP_FACTOR
-#: a topic with at most this many messages is one-shot (latched, configuration): a constant
+#: a topic with at most this many messages is one-shot (latched, configuration): its value holds
 ONE_SHOT = 2
 
 
@@ -63,20 +62,6 @@ class TopicFacts:
 
     @property
     def one_shot(self) -> bool:
-        """Published once or twice (a latched or configuration topic): its value is a constant."""
+        """Published once or twice (a latched or configuration topic): its value holds, it is not sampled."""
         return self.count <= ONE_SHOT or self.timing.period_ns is None
 
-
-def default_tolerance_s(facts: TopicFacts, *, held: bool, longest_log_ns: int) -> float:
-    """How far a signal's sample may be from a clock tick and still be its value there.
-
-    A few (:data:`TOLERANCE_PERIODS`, 5) typical periods of the signal's own topic, never the
-    slowest topic's; a state (text or enum phase, mode, flag: ``held``) holds until it changes and
-    a one-shot or latched topic is a constant: both hold for the whole of the longest log.
-    (Issue 21 writes this rule for the check-in itself, in analysis/checkin/signals.py; this is
-    the starter's copy until it lands.)
-    """
-    if held or facts.one_shot:
-        return max(longest_log_ns * 1e-9, 1.0)
-    assert facts.timing.period_ns is not None
-    return TOLERANCE_PERIODS * facts.timing.period_ns * 1e-9

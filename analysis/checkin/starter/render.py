@@ -5,11 +5,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from analysis.checkin.starter.candidates import Candidate
+from analysis.checkin.signals import TOLERANCE_PERIODS
 from analysis.checkin.starter.choose import Choice, Runs
-from analysis.checkin.starter.facts import TOLERANCE_PERIODS, TopicFacts, default_tolerance_s
+from analysis.checkin.starter.facts import TopicFacts
 from analysis.checkin.starter.survey import MAX_DECODED, Survey
-from analysis.checkin.starter.text import comment, flow, ident, number, scalar, seconds, shown
+from analysis.checkin.starter.text import comment, flow, ident, scalar, seconds, shown
 
 #: at most this many topics left out of the starter are named in it (the rest are counted)
 MAX_LISTED = 200
@@ -22,14 +22,6 @@ def _rate(f: TopicFacts) -> str:
         return f"{f.count} message{'s' if f.count != 1 else ''}"
     gaps = f", {f.timing.gaps} gap{'s' if f.timing.gaps != 1 else ''}" if f.timing.gaps else ""
     return f"{f.count} messages, every {seconds(f.timing.period_ns * 1e-9):g} s{gaps}"
-
-
-def _spec(c: Candidate) -> dict[str, object]:
-    spec = dict(c.spec)
-    tol = spec.get("tolerance_s")
-    if isinstance(tol, float):
-        spec["tolerance_s"] = seconds(tol)
-    return spec
 
 
 def _signals(found: Survey, choice: Choice) -> list[str]:
@@ -52,7 +44,7 @@ def _signals(found: Survey, choice: Choice) -> list[str]:
         lines.append(comment(f"  # {shown(facts.topic)} ({shown(facts.schema, 60)}; {_rate(facts)}){extra}"))
         for c in got.candidates:
             on = c in chosen
-            lines.append(f"  {'' if on else '# '}{c.name}: {flow(_spec(c))}   # {comment(c.comment)}")
+            lines.append(f"  {'' if on else '# '}{c.name}: {flow(c.spec)}   # {comment(c.comment)}")
             for name, spec in c.derived:
                 lines.append(f"  {'' if on else '# '}{name}: {flow(spec)}")
         if got.more:
@@ -72,7 +64,7 @@ def _left_out(found: Survey, choice: Choice) -> list[str]:
     lines += ["", f"  # Not in this starter: {len(rest)} topic(s). The {MAX_DECODED} most relevant topics (not infrastructure,",
               "  # spanning most of the log, steady, many messages) are read; these were left out or hold no signal.",
               "  # `checkin info LOG` lists every topic with its fields; add one as",
-              f"  #   my_signal: {{topic: /the/topic, field: the.field, tolerance_s: <{TOLERANCE_PERIODS:g} of its periods>}}"]
+              "  #   my_signal: {topic: /the/topic, field: the.field}"]
     for f in rest[:MAX_LISTED]:
         why = found.undecodable.get(f.topic)
         if not f.nameable:
@@ -141,8 +133,11 @@ def starter_text(paths: Sequence[Path], found: Survey, choice: Choice, runs: Run
         comment(f"# A starter check-in template, written by `checkin init` from {len(paths)} log(s) ({listed})."),
         "# It loads and runs as written. Next: enable the signals you want (the commented ones), name",
         "# the windows your task has, choose metrics and the incumbent, and add claims (docs/template.md).",
-        f"# Each signal's tolerance_s is {TOLERANCE_PERIODS:g} periods of its own topic (longer is a gap); states and one-shot topics",
-        "# hold for the whole run.",
+        "# Alignment: every signal follows the default rule (docs/template.md, alignment), so none writes a",
+        f"# tolerance: a measurement is sampled within {TOLERANCE_PERIODS:g} periods of its own topic (a longer silence is a",
+        "# gap: no value there), text, flags, small integers and latched topics hold until they change, a",
+        "# one-shot topic is a constant. `hold: true` marks a state the rule would sample (a wide integer,",
+        "# a topic logged twice); give a signal `tolerance_s` only to override the rule.",
         *notes,
         "version: 1",
         f"experiment: {name}            # {comment(named_by)}",
@@ -154,8 +149,6 @@ def starter_text(paths: Sequence[Path], found: Survey, choice: Choice, runs: Run
         comment(f"  clock: {scalar(clock.topic)}   # {'steady, ' if clock.timing.steady else ''}{_rate(clock)}, "
                 f"{clock.span_fraction:.0%} of its log"),
         "  method: previous",
-        f"  tolerance_s: {number(seconds(default_tolerance_s(clock, held=False, longest_log_ns=found.span_ns)))}"
-        "   # the clock topic's; each signal below has its own",
         "",
         *_signals(found, choice),
         *_left_out(found, choice),

@@ -14,6 +14,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from analysis.checkin.signals import is_latched
 from analysis.checkin.starter.candidates import TopicCandidates, candidates
 from analysis.checkin.starter.facts import TopicFacts
 from analysis.errors import CheckinError
@@ -37,15 +38,10 @@ class Survey:
     candidates: dict[str, TopicCandidates] = field(default_factory=dict)
     undecodable: dict[str, str] = field(default_factory=dict)
     left_out: list[TopicFacts] = field(default_factory=list)
-    span_ns: int = 0  # the longest log's span
 
     def decoded(self) -> list[TopicFacts]:
         """The decoded topics, the most relevant first."""
         return sorted((self.topics[t] for t in self.candidates), key=lambda f: f.relevance(), reverse=True)
-
-
-def _latched(meta: dict[str, str]) -> bool:
-    return "transient_local" in meta.get("offered_qos_profiles", "")
 
 
 def _log_span(log: Log) -> int:
@@ -78,7 +74,6 @@ def survey(paths: Sequence[Path]) -> Survey:
                 if v not in seen and len(seen) < MAX_META_VALUES:
                     seen.append(v)
         span = _log_span(log)
-        found.span_ns = max(found.span_ns, span)
         for c in log.channels:
             if c.count == 0 or c.topic in found.topics:
                 continue
@@ -88,7 +83,7 @@ def survey(paths: Sequence[Path]) -> Survey:
                 found.undecodable.setdefault(c.topic, str(err))
                 continue
             found.topics[c.topic] = TopicFacts(c.topic, c.schema_name, c.message_encoding, timing(times), log.path, span,
-                                               _latched(c.metadata))
+                                               is_latched(c.metadata))
     ranked = sorted(found.topics.values(), key=lambda f: f.relevance(), reverse=True)
     chosen = [f for f in ranked if f.nameable and not f.blob][:MAX_DECODED]
     found.left_out = [f for f in ranked if f not in chosen]
@@ -104,5 +99,5 @@ def survey(paths: Sequence[Path]) -> Survey:
             if isinstance(cols, CheckinError):
                 found.undecodable[facts.topic] = str(cols)
                 continue
-            found.candidates[facts.topic] = candidates(facts, cols, found.span_ns)
+            found.candidates[facts.topic] = candidates(facts, cols)
     return found

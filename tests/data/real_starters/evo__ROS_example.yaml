@@ -1,8 +1,11 @@
 # A starter check-in template, written by `checkin init` from 1 log(s) (ROS_example.mcap).
 # It loads and runs as written. Next: enable the signals you want (the commented ones), name
 # the windows your task has, choose metrics and the incumbent, and add claims (docs/template.md).
-# Each signal's tolerance_s is 5 periods of its own topic (longer is a gap); states and one-shot topics
-# hold for the whole run.
+# Alignment: every signal follows the default rule (docs/template.md, alignment), so none writes a
+# tolerance: a measurement is sampled within 5 periods of its own topic (a longer silence is a
+# gap: no value there), text, flags, small integers and latched topics hold until they change, a
+# one-shot topic is a constant. `hold: true` marks a state the rule would sample (a wide integer,
+# a topic logged twice); give a signal `tolerance_s` only to override the rule.
 version: 1
 experiment: evo            # the folder evo
 title: "evo: nightly check-in"
@@ -17,24 +20,23 @@ runs:
 alignment:
   clock: groundtruth   # steady, 12765 messages, every 0.0601 s, 85 gaps, 100% of its log
   method: previous
-  tolerance_s: 0.301   # the clock topic's; each signal below has its own
 
 signals:
   # A stamped topic's signal can be placed at its sensor time: add `time: header.stamp` (the stamp named).
   # groundtruth (geometry_msgs/msg/PoseStamped; 12765 messages, every 0.0601 s, 85 gaps); stamped: header.stamp
-  groundtruth_pose_position: {topic: groundtruth, field: pose.position, unit: m, tolerance_s: 0.301}   # pose.position: (x, y, z)
+  groundtruth_pose_position: {topic: groundtruth, field: pose.position, unit: m}   # pose.position: (x, y, z)
   groundtruth_pose_position_norm: {norm: groundtruth_pose_position}
-  groundtruth_pose_orientation: {topic: groundtruth, field: pose.orientation, tolerance_s: 0.301}   # pose.orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
+  groundtruth_pose_orientation: {topic: groundtruth, field: pose.orientation}   # pose.orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
   groundtruth_pose_orientation_angle: {angle_from_first: groundtruth_pose_orientation}
   # ORB-SLAM (geometry_msgs/msg/PoseStamped; 8362 messages, every 0.0676 s); stamped: header.stamp
-  ORB_SLAM_pose_position: {topic: ORB-SLAM, field: pose.position, unit: m, tolerance_s: 0.338}   # pose.position: (x, y, z)
+  ORB_SLAM_pose_position: {topic: ORB-SLAM, field: pose.position, unit: m}   # pose.position: (x, y, z)
   ORB_SLAM_pose_position_norm: {norm: ORB_SLAM_pose_position}
-  ORB_SLAM_pose_orientation: {topic: ORB-SLAM, field: pose.orientation, tolerance_s: 0.338}   # pose.orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
+  ORB_SLAM_pose_orientation: {topic: ORB-SLAM, field: pose.orientation}   # pose.orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
   ORB_SLAM_pose_orientation_angle: {angle_from_first: ORB_SLAM_pose_orientation}
   # S-PTAM (geometry_msgs/msg/PoseStamped; 5439 messages, every 0.133 s); stamped: header.stamp
-  S_PTAM_pose_position: {topic: S-PTAM, field: pose.position, unit: m, tolerance_s: 0.663}   # pose.position: (x, y, z)
+  S_PTAM_pose_position: {topic: S-PTAM, field: pose.position, unit: m}   # pose.position: (x, y, z)
   S_PTAM_pose_position_norm: {norm: S_PTAM_pose_position}
-  S_PTAM_pose_orientation: {topic: S-PTAM, field: pose.orientation, tolerance_s: 0.663}   # pose.orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
+  S_PTAM_pose_orientation: {topic: S-PTAM, field: pose.orientation}   # pose.orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
   S_PTAM_pose_orientation_angle: {angle_from_first: S_PTAM_pose_orientation}
 
 windows:

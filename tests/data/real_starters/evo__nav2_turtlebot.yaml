@@ -1,8 +1,11 @@
 # A starter check-in template, written by `checkin init` from 1 log(s) (nav2_turtlebot.mcap).
 # It loads and runs as written. Next: enable the signals you want (the commented ones), name
 # the windows your task has, choose metrics and the incumbent, and add claims (docs/template.md).
-# Each signal's tolerance_s is 5 periods of its own topic (longer is a gap); states and one-shot topics
-# hold for the whole run.
+# Alignment: every signal follows the default rule (docs/template.md, alignment), so none writes a
+# tolerance: a measurement is sampled within 5 periods of its own topic (a longer silence is a
+# gap: no value there), text, flags, small integers and latched topics hold until they change, a
+# one-shot topic is a constant. `hold: true` marks a state the rule would sample (a wide integer,
+# a topic logged twice); give a signal `tolerance_s` only to override the rule.
 version: 1
 experiment: evo            # the folder evo
 title: "evo: nightly check-in"
@@ -17,29 +20,28 @@ runs:
 alignment:
   clock: /odom   # steady, 2639 messages, every 0.0364 s, 3 gaps, 100% of its log
   method: previous
-  tolerance_s: 0.182   # the clock topic's; each signal below has its own
 
 signals:
   # A stamped topic's signal can be placed at its sensor time: add `time: header.stamp` (the stamp named).
   # /odom (nav_msgs/msg/Odometry; 2639 messages, every 0.0364 s, 3 gaps); stamped: header.stamp
-  odom_pose_position: {topic: /odom, field: pose.pose.position, unit: m, tolerance_s: 0.182}   # pose.pose.position: (x, y, z)
+  odom_pose_position: {topic: /odom, field: pose.pose.position, unit: m}   # pose.pose.position: (x, y, z)
   odom_pose_position_norm: {norm: odom_pose_position}
-  odom_pose_orientation: {topic: /odom, field: pose.pose.orientation, tolerance_s: 0.182}   # pose.pose.orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
+  odom_pose_orientation: {topic: /odom, field: pose.pose.orientation}   # pose.pose.orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
   odom_pose_orientation_angle: {angle_from_first: odom_pose_orientation}
-  odom_twist_linear: {topic: /odom, field: twist.twist.linear, unit: m/s, tolerance_s: 0.182}   # twist.twist.linear: (x, y, z)
+  odom_twist_linear: {topic: /odom, field: twist.twist.linear, unit: m/s}   # twist.twist.linear: (x, y, z)
   odom_twist_linear_norm: {norm: odom_twist_linear}
-  odom_twist_angular: {topic: /odom, field: twist.twist.angular, unit: rad/s, tolerance_s: 0.182}   # twist.twist.angular: (x, y, z)
+  odom_twist_angular: {topic: /odom, field: twist.twist.angular, unit: rad/s}   # twist.twist.angular: (x, y, z)
   odom_twist_angular_norm: {norm: odom_twist_angular}
   # /amcl_pose (geometry_msgs/msg/PoseWithCovarianceStamped; 135 messages, every 0.691 s, 1 gap); stamped: header.stamp
-  amcl_pose_pose_position: {topic: /amcl_pose, field: pose.pose.position, unit: m, tolerance_s: 3.46}   # pose.pose.position: (x, y, z)
+  amcl_pose_pose_position: {topic: /amcl_pose, field: pose.pose.position, unit: m}   # pose.pose.position: (x, y, z)
   amcl_pose_pose_position_norm: {norm: amcl_pose_pose_position}
-  amcl_pose_pose_orientation: {topic: /amcl_pose, field: pose.pose.orientation, tolerance_s: 3.46}   # pose.pose.orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
+  amcl_pose_pose_orientation: {topic: /amcl_pose, field: pose.pose.orientation}   # pose.pose.orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
   amcl_pose_pose_orientation_angle: {angle_from_first: amcl_pose_pose_orientation}
 
   # Not in this starter: 2 topic(s). The 48 most relevant topics (not infrastructure,
   # spanning most of the log, steady, many messages) are read; these were left out or hold no signal.
   # `checkin info LOG` lists every topic with its fields; add one as
-  #   my_signal: {topic: /the/topic, field: the.field, tolerance_s: <5 of its periods>}
+  #   my_signal: {topic: /the/topic, field: the.field}
   #   /tf (tf2_msgs/msg/TFMessage; 5422 messages, every 0.0287 s, 3 gaps): ROS infrastructure (transforms, log, parameters): not a measurement
   #   /tf_static (tf2_msgs/msg/TFMessage; 1 message): ROS infrastructure (transforms, log, parameters): not a measurement
 

@@ -1,8 +1,11 @@
 # A starter check-in template, written by `checkin init` from 1 log(s) (tf_example_bag.mcap).
 # It loads and runs as written. Next: enable the signals you want (the commented ones), name
 # the windows your task has, choose metrics and the incumbent, and add claims (docs/template.md).
-# Each signal's tolerance_s is 5 periods of its own topic (longer is a gap); states and one-shot topics
-# hold for the whole run.
+# Alignment: every signal follows the default rule (docs/template.md, alignment), so none writes a
+# tolerance: a measurement is sampled within 5 periods of its own topic (a longer silence is a
+# gap: no value there), text, flags, small integers and latched topics hold until they change, a
+# one-shot topic is a constant. `hold: true` marks a state the rule would sample (a wide integer,
+# a topic logged twice); give a signal `tolerance_s` only to override the rule.
 # The logs hold no number a metric can reduce (text, states, ROS infrastructure only): the metric below
 # counts the samples of one field; add signals when the logs hold measurements.
 version: 1
@@ -19,30 +22,29 @@ runs:
 alignment:
   clock: /tf   # steady, 517 messages, every 0.101 s, 100% of its log
   method: previous
-  tolerance_s: 0.501   # the clock topic's; each signal below has its own
 
 signals:
   # A stamped topic's signal can be placed at its sensor time: add `time: header.stamp` (the stamp named).
   # /tf (tf2_msgs/msg/TFMessage; 517 messages, every 0.101 s); stamped: transforms.header.stamp; transforms.header.frame_id: odom; transforms.child_frame_id: base_footprint
-  tf_transforms_transform_translation_x: {topic: /tf, field: transforms.transform.translation.x, unit: m, tolerance_s: 0.501}   # transforms.transform.translation.x: 1 number per message; its _0: the first
+  tf_transforms_transform_translation_x: {topic: /tf, field: transforms.transform.translation.x, unit: m}   # transforms.transform.translation.x: 1 number per message; its _0: the first
   tf_transforms_transform_translation_x_0: {column: [tf_transforms_transform_translation_x, 0]}
-  # tf_transforms_transform_translation_y: {topic: /tf, field: transforms.transform.translation.y, unit: m, tolerance_s: 0.501}   # transforms.transform.translation.y: 1 number per message; its _0: the first
+  # tf_transforms_transform_translation_y: {topic: /tf, field: transforms.transform.translation.y, unit: m}   # transforms.transform.translation.y: 1 number per message; its _0: the first
   # tf_transforms_transform_translation_y_0: {column: [tf_transforms_transform_translation_y, 0]}
-  # tf_transforms_transform_translation_z: {topic: /tf, field: transforms.transform.translation.z, unit: m, tolerance_s: 0.501}   # transforms.transform.translation.z: 1 number per message; its _0: the first
+  # tf_transforms_transform_translation_z: {topic: /tf, field: transforms.transform.translation.z, unit: m}   # transforms.transform.translation.z: 1 number per message; its _0: the first
   # tf_transforms_transform_translation_z_0: {column: [tf_transforms_transform_translation_z, 0]}
-  # tf_transforms_transform_rotation_x: {topic: /tf, field: transforms.transform.rotation.x, tolerance_s: 0.501}   # transforms.transform.rotation.x: 1 number per message; its _0: the first
+  # tf_transforms_transform_rotation_x: {topic: /tf, field: transforms.transform.rotation.x}   # transforms.transform.rotation.x: 1 number per message; its _0: the first
   # tf_transforms_transform_rotation_x_0: {column: [tf_transforms_transform_rotation_x, 0]}
-  # tf_transforms_transform_rotation_y: {topic: /tf, field: transforms.transform.rotation.y, tolerance_s: 0.501}   # transforms.transform.rotation.y: 1 number per message; its _0: the first
+  # tf_transforms_transform_rotation_y: {topic: /tf, field: transforms.transform.rotation.y}   # transforms.transform.rotation.y: 1 number per message; its _0: the first
   # tf_transforms_transform_rotation_y_0: {column: [tf_transforms_transform_rotation_y, 0]}
-  # tf_transforms_transform_rotation_z: {topic: /tf, field: transforms.transform.rotation.z, tolerance_s: 0.501}   # transforms.transform.rotation.z: 1 number per message; its _0: the first
+  # tf_transforms_transform_rotation_z: {topic: /tf, field: transforms.transform.rotation.z}   # transforms.transform.rotation.z: 1 number per message; its _0: the first
   # tf_transforms_transform_rotation_z_0: {column: [tf_transforms_transform_rotation_z, 0]}
-  # tf_transforms_transform_rotation_w: {topic: /tf, field: transforms.transform.rotation.w, tolerance_s: 0.501}   # transforms.transform.rotation.w: 1 number per message; its _0: the first
+  # tf_transforms_transform_rotation_w: {topic: /tf, field: transforms.transform.rotation.w}   # transforms.transform.rotation.w: 1 number per message; its _0: the first
   # tf_transforms_transform_rotation_w_0: {column: [tf_transforms_transform_rotation_w, 0]}
 
   # Not in this starter: 1 topic(s). The 48 most relevant topics (not infrastructure,
   # spanning most of the log, steady, many messages) are read; these were left out or hold no signal.
   # `checkin info LOG` lists every topic with its fields; add one as
-  #   my_signal: {topic: /the/topic, field: the.field, tolerance_s: <5 of its periods>}
+  #   my_signal: {topic: /the/topic, field: the.field}
   #   /tf_static (tf2_msgs/msg/TFMessage; 1 message): ROS infrastructure (transforms, log, parameters): not a measurement
 
 windows:

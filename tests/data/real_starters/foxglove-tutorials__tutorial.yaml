@@ -1,8 +1,11 @@
 # A starter check-in template, written by `checkin init` from 1 log(s) (tutorial.mcap).
 # It loads and runs as written. Next: enable the signals you want (the commented ones), name
 # the windows your task has, choose metrics and the incumbent, and add claims (docs/template.md).
-# Each signal's tolerance_s is 5 periods of its own topic (longer is a gap); states and one-shot topics
-# hold for the whole run.
+# Alignment: every signal follows the default rule (docs/template.md, alignment), so none writes a
+# tolerance: a measurement is sampled within 5 periods of its own topic (a longer silence is a
+# gap: no value there), text, flags, small integers and latched topics hold until they change, a
+# one-shot topic is a constant. `hold: true` marks a state the rule would sample (a wide integer,
+# a topic logged twice); give a signal `tolerance_s` only to override the rule.
 version: 1
 experiment: foxglove_tutorials            # the folder foxglove-tutorials
 title: "foxglove_tutorials: nightly check-in"
@@ -17,18 +20,17 @@ runs:
 alignment:
   clock: battery   # steady, 51 messages, every 1 s, 100% of its log
   method: previous
-  tolerance_s: 5.0   # the clock topic's; each signal below has its own
 
 signals:
   # battery (foxglove.Battery; 51 messages, every 1 s)
-  battery_percentage: {topic: battery, field: percentage, tolerance_s: 5.0}   # percentage (float64)
+  battery_percentage: {topic: battery, field: percentage}   # percentage (float64)
   # speed (foxglove.Vector3; 51 messages, every 1 s)
-  speed_x: {topic: speed, field: x, tolerance_s: 5.0}   # x (float64)
-  speed_y: {topic: speed, field: "y", tolerance_s: 5.0}   # y (float64)
-  speed_z: {topic: speed, field: z, tolerance_s: 5.0}   # z (float64)
+  speed_x: {topic: speed, field: x}   # x (float64)
+  speed_y: {topic: speed, field: "y"}   # y (float64)
+  speed_z: {topic: speed, field: z}   # z (float64)
   # location (foxglove.LocationFix; 51 messages, every 1 s)
-  location_latitude: {topic: location, field: latitude, tolerance_s: 5.0}   # latitude (float64)
-  location_longitude: {topic: location, field: longitude, tolerance_s: 5.0}   # longitude (float64)
+  location_latitude: {topic: location, field: latitude}   # latitude (float64)
+  location_longitude: {topic: location, field: longitude}   # longitude (float64)
 
 windows:
   whole: {}

@@ -1,8 +1,11 @@
 # A starter check-in template, written by `checkin init` from 1 log(s) (fake_sensors_sample.mcap).
 # It loads and runs as written. Next: enable the signals you want (the commented ones), name
 # the windows your task has, choose metrics and the incumbent, and add claims (docs/template.md).
-# Each signal's tolerance_s is 5 periods of its own topic (longer is a gap); states and one-shot topics
-# hold for the whole run.
+# Alignment: every signal follows the default rule (docs/template.md, alignment), so none writes a
+# tolerance: a measurement is sampled within 5 periods of its own topic (a longer silence is a
+# gap: no value there), text, flags, small integers and latched topics hold until they change, a
+# one-shot topic is a constant. `hold: true` marks a state the rule would sample (a wide integer,
+# a topic logged twice); give a signal `tolerance_s` only to override the rule.
 # Nothing in these logs varies: the metrics below track constants (they still show a change night to night).
 version: 1
 experiment: inorbit            # the folder inorbit
@@ -18,16 +21,15 @@ runs:
 alignment:
   clock: /my_temperature   # steady, 10 messages, every 2 s, 96% of its log
   method: previous
-  tolerance_s: 10.0   # the clock topic's; each signal below has its own
 
 signals:
   # A stamped topic's signal can be placed at its sensor time: add `time: header.stamp` (the stamp named).
   # /my_magnetic_field (sensor_msgs/msg/MagneticField; 10 messages, every 2 s); stamped: header.stamp
-  # my_magnetic_field_magnetic_field: {topic: /my_magnetic_field, field: magnetic_field, unit: T, tolerance_s: 10.0}   # magnetic_field: (x, y, z) constant
+  # my_magnetic_field_magnetic_field: {topic: /my_magnetic_field, field: magnetic_field, unit: T}   # magnetic_field: (x, y, z) constant
   # my_magnetic_field_magnetic_field_0: {column: [my_magnetic_field_magnetic_field, 0]}
   # /my_temperature (sensor_msgs/msg/Temperature; 10 messages, every 2 s); stamped: header.stamp
-  my_temperature_temperature: {topic: /my_temperature, field: temperature, unit: degC, tolerance_s: 10.0}   # temperature: constant 41
-  my_temperature_variance: {topic: /my_temperature, field: variance, tolerance_s: 10.0}   # variance: constant 0
+  my_temperature_temperature: {topic: /my_temperature, field: temperature, unit: degC}   # temperature: constant 41
+  my_temperature_variance: {topic: /my_temperature, field: variance}   # variance: constant 0
 
 windows:
   whole: {}

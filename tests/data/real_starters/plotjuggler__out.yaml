@@ -1,8 +1,11 @@
 # A starter check-in template, written by `checkin init` from 1 log(s) (out.mcap).
 # It loads and runs as written. Next: enable the signals you want (the commented ones), name
 # the windows your task has, choose metrics and the incumbent, and add claims (docs/template.md).
-# Each signal's tolerance_s is 5 periods of its own topic (longer is a gap); states and one-shot topics
-# hold for the whole run.
+# Alignment: every signal follows the default rule (docs/template.md, alignment), so none writes a
+# tolerance: a measurement is sampled within 5 periods of its own topic (a longer silence is a
+# gap: no value there), text, flags, small integers and latched topics hold until they change, a
+# one-shot topic is a constant. `hold: true` marks a state the rule would sample (a wide integer,
+# a topic logged twice); give a signal `tolerance_s` only to override the rule.
 # The logs hold no number a metric can reduce (text, states, ROS infrastructure only): the metric below
 # counts the samples of one field; add signals when the logs hold measurements.
 version: 1
@@ -19,17 +22,16 @@ runs:
 alignment:
   clock: rosout   # steady, 194 messages, every 0.1 s, 100% of its log
   method: previous
-  tolerance_s: 0.5   # the clock topic's; each signal below has its own
 
 signals:
   # A stamped topic's signal can be placed at its sensor time: add `time: header.stamp` (the stamp named).
   # rosout (rosgraph_msgs/msg/Log; 194 messages, every 0.1 s); stamped: header.stamp; topics: /rosout
-  # rosout_level: {topic: rosout, field: level, align: previous, tolerance_s: 9.63}   # level: a state, values 2, 4
-  rosout_name: {topic: rosout, field: name, align: previous, tolerance_s: 9.63}   # name: text, 2 distinct values
-  # rosout_msg: {topic: rosout, field: msg, align: previous, tolerance_s: 9.63}   # msg: text, 5 distinct values
-  # rosout_file: {topic: rosout, field: file, align: previous, tolerance_s: 9.63}   # file: text, 2 distinct values
-  # rosout_function: {topic: rosout, field: function, align: previous, tolerance_s: 9.63}   # function: text, 4 distinct values
-  # rosout_line: {topic: rosout, field: line, align: previous, tolerance_s: 9.63}   # line: a state, values 14, 16, 211, 394, 662
+  # rosout_level: {topic: rosout, field: level}   # level: a state, values 2, 4
+  rosout_name: {topic: rosout, field: name}   # name: text, 2 distinct values
+  # rosout_msg: {topic: rosout, field: msg}   # msg: text, 5 distinct values
+  # rosout_file: {topic: rosout, field: file}   # file: text, 2 distinct values
+  # rosout_function: {topic: rosout, field: function}   # function: text, 4 distinct values
+  # rosout_line: {topic: rosout, field: line}   # line: a state, values 14, 16, 211, 394, 662
 
 windows:
   whole: {}

@@ -1,8 +1,11 @@
 # A starter check-in template, written by `checkin init` from 1 log(s) (test1.mcap).
 # It loads and runs as written. Next: enable the signals you want (the commented ones), name
 # the windows your task has, choose metrics and the incumbent, and add claims (docs/template.md).
-# Each signal's tolerance_s is 5 periods of its own topic (longer is a gap); states and one-shot topics
-# hold for the whole run.
+# Alignment: every signal follows the default rule (docs/template.md, alignment), so none writes a
+# tolerance: a measurement is sampled within 5 periods of its own topic (a longer silence is a
+# gap: no value there), text, flags, small integers and latched topics hold until they change, a
+# one-shot topic is a constant. `hold: true` marks a state the rule would sample (a wide integer,
+# a topic logged twice); give a signal `tolerance_s` only to override the rule.
 version: 1
 experiment: robot_localization            # the folder robot_localization
 title: "robot_localization: nightly check-in"
@@ -17,32 +20,31 @@ runs:
 alignment:
   clock: /imu/data   # steady, 11865 messages, every 0.0334 s, 100% of its log
   method: previous
-  tolerance_s: 0.167   # the clock topic's; each signal below has its own
 
 signals:
   # A stamped topic's signal can be placed at its sensor time: add `time: header.stamp` (the stamp named).
   # /imu/data (sensor_msgs/msg/Imu; 11865 messages, every 0.0334 s); stamped: header.stamp
-  # imu_data_orientation: {topic: /imu/data, field: orientation, tolerance_s: 0.167}   # orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
+  # imu_data_orientation: {topic: /imu/data, field: orientation}   # orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
   # imu_data_orientation_angle: {angle_from_first: imu_data_orientation}
-  imu_data_angular_velocity: {topic: /imu/data, field: angular_velocity, unit: rad/s, tolerance_s: 0.167}   # angular_velocity: (x, y, z)
+  imu_data_angular_velocity: {topic: /imu/data, field: angular_velocity, unit: rad/s}   # angular_velocity: (x, y, z)
   imu_data_angular_velocity_norm: {norm: imu_data_angular_velocity}
-  imu_data_linear_acceleration: {topic: /imu/data, field: linear_acceleration, unit: "m/s^2", tolerance_s: 0.167}   # linear_acceleration: (x, y, z)
+  imu_data_linear_acceleration: {topic: /imu/data, field: linear_acceleration, unit: "m/s^2"}   # linear_acceleration: (x, y, z)
   imu_data_linear_acceleration_norm: {norm: imu_data_linear_acceleration}
   # /husky_velocity_controller/odom (nav_msgs/msg/Odometry; 3952 messages, every 0.0991 s); stamped: header.stamp
-  husky_velocity_controller_odom_pose_position: {topic: /husky_velocity_controller/odom, field: pose.pose.position, unit: m, tolerance_s: 0.496}   # pose.pose.position: (x, y, z)
+  husky_velocity_controller_odom_pose_position: {topic: /husky_velocity_controller/odom, field: pose.pose.position, unit: m}   # pose.pose.position: (x, y, z)
   husky_velocity_controller_odom_pose_position_norm: {norm: husky_velocity_controller_odom_pose_position}
-  # husky_velocity_controller_odom_pose_orientation: {topic: /husky_velocity_controller/odom, field: pose.pose.orientation, tolerance_s: 0.496}   # pose.pose.orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
+  # husky_velocity_controller_odom_pose_orientation: {topic: /husky_velocity_controller/odom, field: pose.pose.orientation}   # pose.pose.orientation: quaternion (x, y, z, w); its _angle: how far it turned from the first sample
   # husky_velocity_controller_odom_pose_orientation_angle: {angle_from_first: husky_velocity_controller_odom_pose_orientation}
-  husky_velocity_controller_odom_twist_linear: {topic: /husky_velocity_controller/odom, field: twist.twist.linear, unit: m/s, tolerance_s: 0.496}   # twist.twist.linear: (x, y, z)
+  husky_velocity_controller_odom_twist_linear: {topic: /husky_velocity_controller/odom, field: twist.twist.linear, unit: m/s}   # twist.twist.linear: (x, y, z)
   husky_velocity_controller_odom_twist_linear_norm: {norm: husky_velocity_controller_odom_twist_linear}
-  # husky_velocity_controller_odom_twist_angular: {topic: /husky_velocity_controller/odom, field: twist.twist.angular, unit: rad/s, tolerance_s: 0.496}   # twist.twist.angular: (x, y, z)
+  # husky_velocity_controller_odom_twist_angular: {topic: /husky_velocity_controller/odom, field: twist.twist.angular, unit: rad/s}   # twist.twist.angular: (x, y, z)
   # husky_velocity_controller_odom_twist_angular_norm: {norm: husky_velocity_controller_odom_twist_angular}
   # /fix (sensor_msgs/msg/NavSatFix; 989 messages, every 0.4 s); stamped: header.stamp
-  # fix_status: {topic: /fix, field: status.status, tolerance_s: 2.0}   # status.status: constant 1
-  # fix_status_service: {topic: /fix, field: status.service, tolerance_s: 2.0}   # status.service: constant 1
-  fix_latitude: {topic: /fix, field: latitude, unit: deg, tolerance_s: 2.0}   # latitude (float64)
-  fix_longitude: {topic: /fix, field: longitude, unit: deg, tolerance_s: 2.0}   # longitude (float64)
-  # fix_altitude: {topic: /fix, field: altitude, unit: m, tolerance_s: 2.0}   # altitude (float64)
+  # fix_status: {topic: /fix, field: status.status}   # status.status: constant 1
+  # fix_status_service: {topic: /fix, field: status.service}   # status.service: constant 1
+  fix_latitude: {topic: /fix, field: latitude, unit: deg}   # latitude (float64)
+  fix_longitude: {topic: /fix, field: longitude, unit: deg}   # longitude (float64)
+  # fix_altitude: {topic: /fix, field: altitude, unit: m}   # altitude (float64)
 
 windows:
   whole: {}
