@@ -7,9 +7,10 @@ user would bring them.
 For each: ``info`` exits 0 with no damage and exactly the gaps reviewed by eye (README); every
 decoded value equals the reference decoders' (mcap-ros2-support, json); ``init`` writes the
 starter committed under tests/data/real_starters/ (reviewed by eye; ``BREVE_UPDATE_STARTERS=1``
-rewrites them), which loads and runs with exit 0; no metric reduces a time field; no signal
-writes a tolerance and the run aligns each by the one rule (a sampled one within 5 typical
-periods of its own topic, recomputed here); joints are by name;
+rewrites them), which loads and runs with exit 0, every run ``ok`` with no damage; no metric
+reduces a time field; no signal writes a tolerance and the run aligns each by the one rule (a
+sampled one within 5 typical periods of its own topic, recomputed here); every metric's coverage
+equals numpy's count on the log times, and the low ones are those reviewed; joints are by name;
 metrics of the clock topic's signals equal numpy on the reference decode.
 """
 from __future__ import annotations
@@ -49,11 +50,15 @@ GAPS: dict[str, dict[str, int]] = {
     "robot_localization/test1.mcap": {},
     "robot_localization/test2.mcap": {},
 }
-#: what a run of these logs may be marked for today that is no damage of their bytes: holes where
-#: a topic paused (alignment: coverage) and a recorder's repeated log times. Issue 21 makes
-#: `damaged` mean damaged bytes only; once that lands every run here must be plain `ok`.
-NOT_DAMAGE = (re.compile(r"clock samples had no source sample within tolerance"),
-              re.compile(r"messages repeat a log time of an earlier one"))
+#: file -> the signals whose metrics are low-coverage (below 0.95 of the clock samples), as reviewed:
+#: evo's ROS_example logs the two SLAM estimates from 13 % into the ground truth's clock. Every
+#: other recording's pauses (nav2_turtlebot's /odom and /amcl_pose, tilt_laser's 2 gaps of every
+#: topic, test2's repeated log times) cost a metric at most 1 % of its clock samples
+#: (``_coverage_is_the_topics_own`` recomputes each with numpy), so no run is ever damaged for them.
+LOW_COVERAGE: dict[str, set[str]] = {
+    "evo/ROS_example.mcap": {"ORB_SLAM_pose_position_norm", "S_PTAM_pose_position_norm",
+                             "ORB_SLAM_pose_orientation_angle", "S_PTAM_pose_orientation_angle"},
+}
 TIME_LEAVES = {"stamp", "timestamp", "time", "sec", "nanosec", "secs", "nsecs", "seconds", "nanos"}
 #: messages per channel compared with the reference decoders
 COMPARED = 300
@@ -185,9 +190,8 @@ def test_init_writes_the_reviewed_starter_which_runs(name: str, tmp_path: Path, 
     code = cli_main(["run", str(out), "--out", str(tmp_path / "c"), "--no-cache", "--jobs", "1"])
     assert code == EXIT_OK, capsys.readouterr().err[-2000:]
     runs = json.loads((tmp_path / "c" / "runs.json").read_text())["runs"]
-    for run in runs:
-        assert run["status"] == "ok" or all(any(p.search(r) for p in NOT_DAMAGE) for r in run["reasons"]
-                                            if "clock samples before" not in r), run["reasons"]
+    for run in runs:  # intact bytes: never damaged (a topic's pause is its metrics' coverage)
+        assert run["status"] == "ok" and not run["damage"], (run["status"], run["reasons"])
     records = json.loads((tmp_path / "c" / "metrics.json").read_text())["records"]
     assert records and all(r["value"] is not None for r in records)
     topic_signals = {n: s for n, s in template.signals.items() if s.kind == "topic"}
@@ -195,7 +199,8 @@ def test_init_writes_the_reviewed_starter_which_runs(name: str, tmp_path: Path, 
         assert s.field is not None and not TIME_LEAVES & set(s.field.split(".")), s
     for r in records:  # no time field reduced: no value of an epoch's magnitude
         assert r["value"] is None or abs(r["value"]) < 1e8, r
-    _aligned_by_the_rule(path, template, topic_signals)
+    rules = _aligned_by_the_rule(path, template, topic_signals)
+    _coverage_is_the_topics_own(path, template, records, rules, LOW_COVERAGE.get(name, set()))
     _clock_metrics_equal_numpy(path, template, records)
 
 
@@ -223,6 +228,37 @@ def _aligned_by_the_rule(path: Path, template, signals: dict) -> dict:
         period = d[np.searchsorted(np.cumsum(d), d.sum() / 2)]
         assert rule.tolerance_ns == pytest.approx(5 * period, rel=1e-9, abs=1), (name, rule, period)
     return sig.rules
+
+
+def _coverage_is_the_topics_own(path: Path, template, records: list[dict], rules: dict, low: set[str]) -> None:
+    """Each record's coverage is the fraction of the clock's log times at which every topic
+    signal under its signal has a sample by the rule: a previous one within the tolerance
+    (sampled), any previous one (a state), always (a constant); computed here with numpy on the
+    log times. The low-coverage ones are exactly ``low``."""
+    from analysis.ingest import open_log
+
+    log = open_log(path, cache_dir=False)
+    tc = np.unique(log.log_times(template.alignment.clock))
+
+    def has(name: str) -> np.ndarray:
+        spec = template.signals[name]
+        if spec.kind != "topic":
+            return np.logical_and.reduce([has(i) for i in spec.inputs])
+        rule, t = rules[name], np.unique(log.log_times(spec.topic))
+        if rule.kind == "constant":
+            return np.ones(tc.size, bool)
+        assert rule.method == "previous", (name, rule)
+        idx = np.searchsorted(t, tc, side="right") - 1
+        got = idx >= 0
+        if rule.kind == "sampled":
+            got &= tc - t[np.clip(idx, 0, None)] <= rule.tolerance_ns
+        return got
+
+    for r in records:
+        assert r["window"] == "whole", r
+        assert r["coverage"] == pytest.approx(float(np.mean(has(r["signal"]))), abs=1e-12), r
+        assert (r["coverage"] < r["min_coverage"]) == (r["signal"] in low), r
+    assert low <= {r["signal"] for r in records}
 
 
 def _clock_metrics_equal_numpy(path: Path, template, records: list[dict]) -> None:
