@@ -73,3 +73,11 @@ def find_project(explicit: str | os.PathLike[str] | None = None, *, template: st
         if found is not None:
             return Project(found)
     return Project(here.absolute())
+
+
+def project_of(folder: str | os.PathLike[str], *, cwd: str | os.PathLike[str] | None = None) -> Project:
+    """The project an output folder (a check-in's) belongs to: the nearest folder holding
+    ``.checkin/`` at or above it (a check-in is written inside its project), else
+    :func:`find_project` from the current folder (a check-in written with ``--out`` elsewhere)."""
+    found = _marked(Path(folder).absolute())
+    return Project(found) if found is not None else find_project(cwd=cwd)

@@ -52,20 +52,32 @@ def tool_checkout() -> Path | None:
     return REPO_ROOT if (REPO_ROOT / "pyproject.toml").is_file() and (REPO_ROOT / ".git").exists() else None
 
 
-def git_commit(project: str | os.PathLike | None = None) -> str:
-    """The commit a check-in is traceable to: the project folder's git commit (``+dirty`` with
-    edits) when the project is a git repository, which holds the team's templates, configuration
-    and wiki; else the commit of the tool's own checkout when it runs from one; else ``"unknown"``
-    (an installed tool in a project outside git; ``tool_version`` still names the tool).
-
-    Args:
-        project: the project folder (default: the current folder, where the commands run).
-    """
-    folder = Path(project) if project is not None else Path.cwd()
-    found = _commit_at(folder.absolute()) if folder.is_dir() else None
-    if found is None and (checkout := tool_checkout()) is not None:
-        found = _commit_at(checkout)
+def tool_commit() -> str:
+    """The commit of the code that runs: the tool's own checkout's (``+dirty`` with edits) when it
+    runs from one, else ``"unknown"`` (an installed wheel; ``tool_version`` names it). What a
+    simulator writes into its logs' metadata: the code that flew the run."""
+    checkout = tool_checkout()
+    found = _commit_at(checkout) if checkout is not None else None
     return found or "unknown"
+
+
+def git_commit(project: str | os.PathLike | None = None) -> str:
+    """The commit an output is traceable to.
+
+    With ``project``: the project folder's git commit (``+dirty`` with edits) when the project is
+    a git repository, which holds the team's templates, configuration and wiki; else
+    :func:`tool_commit`. Every output of a check-in names its project's commit: pass the
+    project root (``Project.root``), or use the commit the check-in recorded
+    (``Manifest.git_commit``) for what renders one check-in.
+
+    Without ``project``: :func:`tool_commit`, never the current folder's repository (a command
+    run from another checkout would name that one).
+    """
+    if project is None:
+        return tool_commit()
+    folder = Path(project)
+    found = _commit_at(folder.absolute()) if folder.is_dir() else None
+    return found or tool_commit()
 
 
 def now_iso() -> str:
@@ -73,6 +85,7 @@ def now_iso() -> str:
     return datetime.now(UTC).replace(microsecond=0).isoformat()
 
 
-def stamp() -> dict[str, str]:
-    """The provenance fields every output carries besides its input hashes."""
-    return {"tool_version": tool_version(), "git_commit": git_commit(), "time": now_iso()}
+def stamp(commit: str) -> dict[str, str]:
+    """The provenance fields every output carries besides its input hashes, naming ``commit``
+    (:func:`git_commit` of the project, or the check-in's recorded one)."""
+    return {"tool_version": tool_version(), "git_commit": commit, "time": now_iso()}

@@ -12,7 +12,7 @@ from analysis.cli import EXIT_INCOMPLETE, EXIT_OK, outputs
 from analysis.contract.folder import load_checkin
 from analysis.contract.layout import CheckinPaths
 from analysis.errors import CheckinError
-from analysis.project import find_project
+from analysis.project import project_of
 from analysis.publish.page import PAGE
 from analysis.report.claims import REJECT, adjudicate, claims_source
 
@@ -23,7 +23,8 @@ def main(args: argparse.Namespace) -> int:
     template = Path(args.template) if args.template else None
     said = claims_source(load_checkin(folder, verify_figures=False), claims_file=claims, template=template).said
     print(f"checkin adjudicate: {said}", file=sys.stderr)  # which claims: a note, not a verdict
-    verdicts = adjudicate(folder, claims_file=claims, template=template, dry_run=args.dry_run)
+    project = project_of(folder)  # the ledgers, verdicts.json and the page name its git commit
+    verdicts = adjudicate(folder, claims_file=claims, template=template, dry_run=args.dry_run, project=project.root)
     if not verdicts:
         print(f"{args.checkin_dir}: no claims declared")
     for v in verdicts:
@@ -33,7 +34,7 @@ def main(args: argparse.Namespace) -> int:
         print("dry run: nothing recorded (CLAIMS.md, claims.jsonl, verdicts.json and the page are as they were)")
     elif (CheckinPaths(folder).folder / PAGE).is_file():  # the page shows the verdicts just recorded
         try:
-            outputs.page(folder, wiki=find_project().wiki)
+            outputs.page(folder, wiki=project.wiki, project=project.root)
         except CheckinError as err:  # the verdicts are recorded: say so, exit 1, keep going
             print(f"checkin adjudicate: the page was not rewritten: {err}", file=sys.stderr)
             code = EXIT_INCOMPLETE

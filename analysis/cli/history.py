@@ -14,17 +14,20 @@ from analysis.cli import EXIT_OK
 from analysis.contract.layout import history_db
 from analysis.history import series, trends
 from analysis.history.store import HistoryError, SyncResult, open_store, rebuild
-from analysis.project import find_project
+from analysis.project import find_project, project_of
 from analysis.resources import DEMO_TEMPLATE
 from analysis.schema.template import load_template
 
 
-def _root_and_experiment(args: argparse.Namespace) -> tuple[Path, str | None]:
+def _root_and_experiment(args: argparse.Namespace) -> tuple[Path, str | None, Path]:
+    """The output root, the template's experiment and the project (whose git commit the trend
+    figures' provenance names: the one holding the root, with --root alone)."""
     if args.root and not args.template:
-        return Path(args.root), None
+        return Path(args.root), None, (find_project(args.project) if args.project else project_of(args.root)).root
     template = load_template(args.template or DEMO_TEMPLATE)
-    root = Path(args.root) if args.root else find_project(args.project, template=template.path).resolve(template.output_root)
-    return root, template.experiment
+    project = find_project(args.project, template=template.path)
+    root = Path(args.root) if args.root else project.resolve(template.output_root)
+    return root, template.experiment, project.root
 
 
 def _say_sync(synced: SyncResult) -> None:
@@ -33,7 +36,7 @@ def _say_sync(synced: SyncResult) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    root, default_experiment = _root_and_experiment(args)
+    root, default_experiment, project = _root_and_experiment(args)
     if args.rebuild:
         result = rebuild(root)
         _say_sync(result)
@@ -47,7 +50,8 @@ def main(args: argparse.Namespace) -> int:
             experiment = have[0]
         if experiment is None:
             raise HistoryError(f"{store.path}: name an experiment (--experiment); experiments: {', '.join(have) or 'none'}")
-        rep = trends.report(store, experiment, metrics=args.metric, variants=args.variant, since=args.since)
+        rep = trends.report(store, experiment, metrics=args.metric, variants=args.variant, since=args.since,
+                            project=project)
         if not args.no_figures:  # under the history's lock, like the nightly's drawing of them
             rep.figures.update(trends.write_figures(rep, root))
     if args.json:

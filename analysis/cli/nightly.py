@@ -150,46 +150,47 @@ def run_nightly(template: str | Path | None = None, *, logs: str | Path | None =
         ensure_logs(spec, logs_arg, where, progress=progress)
     result = run_checkin(template_path, logs=logs, jobs=jobs, scheduler=scheduler, date=date, progress=progress,
                          allow_partial=allow_partial, project=where, claims=True)
-    verdicts = adjudicate(result.checkin_dir)  # first, so the report shows the recorded verdicts
-    history, history_error = _append_history(result.checkin_dir)  # before the report: its page 1 shows the steps
-    report = _write_report(result.checkin_dir, pdf)
+    # every output names the project's git commit, as the manifest does
+    verdicts = adjudicate(result.checkin_dir, project=where.root)  # first, so the report shows the recorded verdicts
+    history, history_error = _append_history(result.checkin_dir, where.root)  # before the report: its page 1 shows the steps
+    report = _write_report(result.checkin_dir, pdf, where.root)
     if result.manifest.partial:
         placed, problems = None, check_wiki(wiki)
     else:
         placed = place(result.checkin_dir, wiki_dir=wiki)
         problems = check_wiki(wiki, checkin_dir=result.checkin_dir)
     done = NightlyResult(result, report, verdicts, placed, problems, history, history_error)
-    return _publish(done, wiki) if html else done
+    return _publish(done, wiki, where.root) if html else done
 
 
-def _publish(done: NightlyResult, wiki: Path) -> NightlyResult:
+def _publish(done: NightlyResult, wiki: Path, project: Path) -> NightlyResult:
     """The experiment's history index (when the night was appended), then the check-in's page
     linking it, the PDF and the wiki pages placed; a page that cannot be written is said and
     makes the exit code 1 (every other output stays)."""
     folder = done.checkin.checkin_dir
     try:  # the page first, linking the index it is about to get; the index then links tonight's page
         index = outputs.history_index_path(folder) if done.history is not None else None
-        page = outputs.page(folder, report_pdf=done.report.pdf_path, wiki=wiki, history_index=index)
+        page = outputs.page(folder, report_pdf=done.report.pdf_path, wiki=wiki, history_index=index, project=project)
         if index is not None:
-            outputs.history_index(folder)
+            outputs.history_index(folder, project=project)
     except CheckinError as err:
         return replace(done, page_error=str(err))
     return replace(done, page=page, history_index=index)
 
 
-def _write_report(checkin_dir: Path, pdf: bool) -> ReportResult:
+def _write_report(checkin_dir: Path, pdf: bool, project: Path) -> ReportResult:
     """The report; a PDF that does not compile is said (exit 1) while the check-in, its verdicts
     and the wiki go on: the compile error names pdflatex's own first error."""
     try:
-        return write_report(checkin_dir, pdf=pdf)
+        return write_report(checkin_dir, pdf=pdf, project=project)
     except CompileError as err:
         return ReportResult(err.failed_tex or checkin_dir, None, None, str(err))
 
 
-def _append_history(checkin_dir: Path) -> tuple[Appended | None, str | None]:
+def _append_history(checkin_dir: Path, project: Path) -> tuple[Appended | None, str | None]:
     """The check-in appended to its history, or why it could not be (the nightly goes on)."""
     try:
-        return append(checkin_dir, figures=True), None
+        return append(checkin_dir, figures=True, project=project), None
     except CheckinError as err:
         return None, str(err)
 

@@ -23,15 +23,17 @@ from analysis.report.placer import pages_placed_from
 
 
 def page(checkin_dir: Path, *, report_pdf: Path | None = None, wiki: Path | None = None,
-         wiki_pages: Sequence[Path] | None = None, history_index: Path | None = None) -> Path:
+         wiki_pages: Sequence[Path] | None = None, history_index: Path | None = None,
+         project: Path | None = None) -> Path:
     """Write the check-in's ``index.html``: linked to its PDF (default: where the layout puts it,
     when compiled), the wiki pages holding its evidence (default: found in ``wiki``) and the
-    experiment's history index (default: when it exists)."""
+    experiment's history index (default: when it exists); its provenance names ``project``'s
+    git commit (default: the check-in's recorded one)."""
     base = default_links(load_checkin(checkin_dir, verify_figures=False))
     pages = tuple(wiki_pages) if wiki_pages is not None else tuple(pages_placed_from(checkin_dir, wiki) if wiki else ())
     return write_page(checkin_dir, links=Links(report_pdf=report_pdf or base.report_pdf, wiki_pages=pages,
                                                history_index=history_index or base.history_index,
-                                               trend_png=base.trend_png))
+                                               trend_png=base.trend_png), project=project)
 
 
 def history_index_path(checkin_dir: Path) -> Path | None:
@@ -42,15 +44,16 @@ def history_index_path(checkin_dir: Path) -> Path | None:
     return history_figures_dir(root, load_checkin(checkin_dir, verify_figures=False).experiment) / INDEX
 
 
-def history_index(checkin_dir: Path) -> Path | None:
-    """Rewrite the history index of the check-in's experiment (None: not in the dated layout)."""
+def history_index(checkin_dir: Path, *, project: Path | None = None) -> Path | None:
+    """Rewrite the history index of the check-in's experiment (None: not in the dated layout),
+    naming ``project``'s git commit (default: the newest night's recorded one)."""
     root = output_root_of(checkin_dir)
     if root is None:
         return None
     experiment = load_checkin(checkin_dir, verify_figures=False).experiment
     with open_store(root) as (store, _):
         folders = [root / n.key for n in nights(store, experiment)]
-    return write_history_index(root, experiment, folders)
+    return write_history_index(root, experiment, folders, project=project)
 
 
 def ci_outputs(args: argparse.Namespace, checkin_dir: Path, verdicts: Sequence[Verdict]) -> list[Path]:

@@ -40,7 +40,7 @@ def main(args: argparse.Namespace) -> int:
     project = find_project(args.project, template=template.path)
     ensure_logs(template, args.logs, project)
     # the page is written into the staging folder: it is swapped in with the check-in, or neither is
-    page = None if args.no_html else functools.partial(outputs.page, wiki=project.wiki)
+    page = None if args.no_html else functools.partial(outputs.page, wiki=project.wiki, project=project.root)
     result = run_checkin(
         template_path, logs=args.logs, out=args.out, jobs=args.jobs, scheduler=args.scheduler,
         cache_dir=False if args.no_cache else args.cache, date=args.date, allow_partial=args.allow_partial,

@@ -33,7 +33,7 @@ from analysis.contract.records import (
     Verdict,
 )
 from analysis.inference import Interval
-from analysis.provenance import sha256_file
+from analysis.provenance import git_commit, sha256_file
 
 #: Names accepted as file-name parts (figures, experiments): no separators, no ``..``.
 SAFE_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
@@ -188,6 +188,12 @@ class Checkin:
     @property
     def checkin_id(self) -> str:
         return self.manifest.checkin_id
+
+    def commit(self, project: str | os.PathLike[str] | None = None) -> str:
+        """The git commit an output of this check-in names: its project's
+        (:func:`analysis.provenance.git_commit`) when ``project`` is given, else the one the
+        check-in recorded (its manifest's, the project's at check-in time)."""
+        return git_commit(project) if project is not None else self.manifest.git_commit
 
     @property
     def slot(self) -> str:

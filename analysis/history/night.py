@@ -22,7 +22,7 @@ from analysis.history.detect import RULE, Rule
 from analysis.history.rows import folder_key
 from analysis.history.steps import checkin_changes, find, runs_by_variant, variant_changes
 from analysis.history.store import HistoryError, Store, SyncResult, open_store
-from analysis.provenance import git_commit, now_iso, tool_version
+from analysis.provenance import now_iso, tool_version
 
 #: Steps of the nights before this one that the note (and the report) still shows.
 RECENT_NIGHTS = 14
@@ -36,8 +36,9 @@ class Appended:
     figures: dict[str, Path]        # the experiment's trend figure (empty: not drawn)
 
 
-def night_note(store: Store, checkin: Checkin, key: str, rule: Rule = RULE) -> HistoryNote:
-    """The history of ``checkin``'s night (it must be in the store under ``key``)."""
+def night_note(store: Store, checkin: Checkin, key: str, rule: Rule = RULE, *, project: Path | None = None) -> HistoryNote:
+    """The history of ``checkin``'s night (it must be in the store under ``key``); it names
+    ``project``'s git commit (default: the one the check-in recorded)."""
     night = checkin.manifest.date
     hist = series.load(store, checkin.experiment, until=night, pin=key)
     if hist.latest.key != key:
@@ -69,15 +70,17 @@ def night_note(store: Store, checkin: Checkin, key: str, rule: Rule = RULE) -> H
         steps=tonight, recent_steps=recent, since_last_night=tuple(deltas), changes=tuple(changes),
         variant_changes=per_variant, rule=rule.text(), database=str(store.path),
         inputs=tuple(FileRef(f"{n.key}/manifest.json", n.manifest_sha256) for n in hist.nights),
-        tool_version=tool_version(), git_commit=git_commit(), time=now_iso())
+        tool_version=tool_version(), git_commit=checkin.commit(project), time=now_iso())
 
 
-def append(checkin_dir: Path, *, rule: Rule = RULE, figures: bool = False) -> Appended:
+def append(checkin_dir: Path, *, rule: Rule = RULE, figures: bool = False, project: Path | None = None) -> Appended:
     """Append a check-in to its output root's history and write its ``history.json``.
 
     With ``figures``, also draw the experiment's trend figure as ``checkin history`` does with
     its defaults (every night, the summary metrics, every variant), so that command finds it
     drawn (:func:`analysis.history.trends.write_figures` keeps a figure of unchanged data).
+    ``history.json`` and the figures' provenance name ``project``'s git commit (default: the one
+    the check-in recorded).
 
     Raises:
         HistoryError: the check-in is not in the dated layout under an output root, the
@@ -90,12 +93,13 @@ def append(checkin_dir: Path, *, rule: Rule = RULE, figures: bool = False) -> Ap
         raise HistoryError(f"{checkin.path}: not in the dated layout (<root>/logs_<day>/<experiment>/run/...): "
                            "a check-in written with --out has no history")
     with open_store(root) as (store, synced):
-        note = night_note(store, checkin, folder_key(root, checkin.path), rule)
+        note = night_note(store, checkin, folder_key(root, checkin.path), rule, project=project)
         clear_stale_temps(checkin.paths.history_json)  # its writers all hold the history lock
         atomic_write_bytes(checkin.paths.history_json, history_document(note))
         drawn = {}
         if figures:
-            drawn = trends.write_figures(trends.report(store, checkin.experiment, rule=rule), root)
+            drawn = trends.write_figures(trends.report(store, checkin.experiment, rule=rule,
+                                                       project=project), root)
         return Appended(note=note, synced=synced, database=store.path, figures=drawn)
 
 

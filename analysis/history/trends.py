@@ -27,7 +27,7 @@ from analysis.history.detect import RULE, Rule
 from analysis.history.series import History
 from analysis.history.steps import find
 from analysis.history.store import Store
-from analysis.provenance import sha256_bytes, sha256_file, stamp, tool_version
+from analysis.provenance import git_commit, sha256_bytes, sha256_file, stamp, tool_version
 
 FIGURE_NAME = "trends"
 
@@ -39,14 +39,18 @@ class HistoryReport:
     database: Path
     figures: dict[str, Path]
     verdicts: dict[str, list[str | None]] = field(default_factory=dict)  # claim -> verdict per night
+    commit: str = "unknown"  # the git commit its provenance names
 
 
 def report(store: Store, experiment: str, *, metrics: Sequence[str] | None = None,
-           variants: Sequence[str] | None = None, since: str | None = None, rule: Rule = RULE) -> HistoryReport:
-    """The experiment's nights and steps (see :func:`analysis.history.series.load`)."""
+           variants: Sequence[str] | None = None, since: str | None = None, rule: Rule = RULE,
+           project: Path | None = None) -> HistoryReport:
+    """The experiment's nights and steps (see :func:`analysis.history.series.load`); its
+    provenance names ``project``'s git commit (default: the one the newest night recorded)."""
     hist = series.load(store, experiment, metrics=metrics, variants=variants, since=since)
+    commit = git_commit(project) if project is not None or not hist.nights else hist.latest.git_commit
     return HistoryReport(history=hist, steps=find(store, hist, rule), database=store.path, figures={},
-                         verdicts=series.verdicts(store, hist))
+                         verdicts=series.verdicts(store, hist), commit=commit)
 
 
 def _provenance(rep: HistoryReport) -> dict[str, Json]:
@@ -54,7 +58,7 @@ def _provenance(rep: HistoryReport) -> dict[str, Json]:
     return {"experiment": h.experiment, "database": str(rep.database), "rule": RULE.text(),
             "inputs": [{"night": n.night, "checkin_id": n.checkin_id, "manifest": f"{n.key}/manifest.json",
                         "sha256": n.manifest_sha256} for n in h.nights],
-            **stamp()}
+            **stamp(rep.commit)}
 
 
 #: Bump when the trend figure's drawing changes: it keys the figures (see :func:`figure_key`).

@@ -21,7 +21,7 @@ from analysis.contract.history import load_history
 from analysis.contract.layout import history_figures_dir
 from analysis.contract.records import ContractError
 from analysis.fsutil import atomic_write_text
-from analysis.provenance import stamp
+from analysis.provenance import git_commit, stamp
 from analysis.publish import html
 from analysis.publish.numbers import change, num
 from analysis.publish.page import PAGE
@@ -42,6 +42,7 @@ class NightRow:
     page: str | None                          # link to the night's page, relative to the index
     pdf: str | None
     unreadable: str | None = None             # why the folder could not be read
+    commit: str = "unknown"                   # the git commit the check-in recorded
 
 
 def _rel(target: Path, base: Path) -> str:
@@ -63,22 +64,25 @@ def night_row(folder: Path, index_dir: Path) -> NightRow:
     return NightRow(night=checkin.manifest.date, checkin_id=checkin.checkin_id,
                     verdicts=tuple((v.claim_id, v.verdict) for v in (checkin.verdicts or ())), steps=steps,
                     problems=checkin.manifest.problems, page=_rel(page, index_dir) if page.is_file() else None,
-                    pdf=_rel(pdf, index_dir) if pdf.is_file() else None)
+                    pdf=_rel(pdf, index_dir) if pdf.is_file() else None, commit=checkin.manifest.git_commit)
 
 
-def write_history_index(root: Path, experiment: str, nights: Sequence[Path]) -> Path:
+def write_history_index(root: Path, experiment: str, nights: Sequence[Path], *, project: Path | None = None) -> Path:
     """Write the experiment's history index from the check-in folders of its nights (oldest
-    first, as the history lists them) and return its path.
+    first, as the history lists them) and return its path. Its provenance names ``project``'s
+    git commit (default: the one the newest night recorded).
 
     Raises:
         CheckinError: the index cannot be rendered or written.
     """
     out_dir = history_figures_dir(root, experiment)
     rows = [night_row(Path(f), out_dir) for f in reversed(list(nights))]
+    recorded = [r.commit for r in rows if r.unreadable is None]  # the newest first
+    commit = git_commit(project) if project is not None or not recorded else recorded[0]
     trend = out_dir / "trends.png"
     context: dict[str, Any] = {
         "experiment": experiment, "rows": [r.__dict__ for r in rows], "nights": len(rows),
-        "trend": html.png_data_url(trend) if trend.is_file() else None, "stamp": stamp(),
+        "trend": html.png_data_url(trend) if trend.is_file() else None, "stamp": stamp(commit),
     }
     css = html.asset(html.PAGE_CSS)
     text = html.render("history.html.j2", page=context, css=Markup(css), csp=html.csp([], [css]))

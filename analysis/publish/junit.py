@@ -18,7 +18,7 @@ from pathlib import Path
 from analysis.contract.folder import Checkin
 from analysis.contract.records import Verdict
 from analysis.fsutil import atomic_write_bytes
-from analysis.provenance import git_commit, tool_version
+from analysis.provenance import tool_version
 from analysis.publish.html import visible
 
 #: verdict -> the JUnit element it becomes (None: a passed test case)
@@ -63,7 +63,8 @@ def junit_xml(checkin: Checkin, verdicts: Sequence[Verdict]) -> bytes:
     for name, value in (("checkin", str(checkin.path)), ("checkin_id", m.checkin_id), ("night", m.date),
                         ("template", m.template.path), ("template_sha256", m.template.sha256),
                         ("adjudication", adjudication.id if adjudication else "not recorded"),
-                        ("tool_version", tool_version()), ("git_commit", git_commit())):
+                        ("tool_version", tool_version()),
+                        ("git_commit", adjudication.git_commit if adjudication else checkin.commit())):
         ET.SubElement(props, "property", {"name": name, "value": _text(value)})
     for v in verdicts:
         case = ET.SubElement(suite, "testcase", {"name": _text(v.claim_id),

@@ -269,8 +269,9 @@ def _history(note: HistoryNote | None, links: Links) -> dict[str, Any] | None:
 
 # --- the page --------------------------------------------------------------------------
 
-def build_context(checkin: Checkin, links: Links) -> dict[str, Any]:
-    """Everything ``page.html.j2`` prints and the page's script draws, as plain data."""
+def build_context(checkin: Checkin, links: Links, *, project: Path | None = None) -> dict[str, Any]:
+    """Everything ``page.html.j2`` prints and the page's script draws, as plain data (the page's
+    own provenance names ``project``'s commit, default the check-in's recorded one)."""
     m = checkin.manifest
     verdicts = list(checkin.verdicts or ())
     palette = styles(checkin)
@@ -310,7 +311,7 @@ def build_context(checkin: Checkin, links: Links) -> dict[str, Any]:
             "figures": [{"name": f.name, "pdf": f.sha256_pdf, "png": f.sha256_png, "data": f.sha256_data}
                         for f in m.figures],
             "cache": {"reused": m.cache.runs_reused, "computed": m.cache.runs_computed},
-            "page": stamp(),
+            "page": stamp(checkin.commit(project)),
         },
         "data": {"figures": plots, "distributions": _distributions(checkin, verdicts)},
     }
@@ -325,16 +326,18 @@ def render_page(context: dict[str, Any]) -> str:
                        csp=html.csp(scripts, [css]))
 
 
-def write_page(checkin_dir: Path, *, links: Links | None = None) -> Path:
+def write_page(checkin_dir: Path, *, links: Links | None = None, project: Path | None = None) -> Path:
     """Write ``index.html`` into the check-in folder (atomically) and return its path.
 
     Args:
         checkin_dir: the folder holding the check-in's manifest.json.
         links: what to link to (default :func:`default_links`).
+        project: the project root, whose git commit the page's provenance names (default: the
+            commit the check-in recorded).
 
     Raises:
         CheckinError: a bad check-in folder (:class:`ContractError`), a missing template or asset.
     """
     checkin = load_checkin(checkin_dir)
-    context = build_context(checkin, links if links is not None else default_links(checkin))
+    context = build_context(checkin, links if links is not None else default_links(checkin), project=project)
     return atomic_write_text(checkin.paths.folder / PAGE, render_page(context))

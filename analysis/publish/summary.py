@@ -110,7 +110,7 @@ def summary_markdown(checkin: Checkin, verdicts: Sequence[Verdict], *, page_link
         else:
             out.append(f"No step on this night (night {note.nights} of the history).")
         out.append("")
-    st = stamp()
+    st = stamp(checkin.adjudication.git_commit if checkin.adjudication else checkin.commit())
     out.append(f"<sub>breve-checkin {md(st['tool_version'])} at git {md(st['git_commit'][:12])}; template sha256 "
                f"{md(m.template.sha256[:12])}; check-in finished {md(m.finished)}.</sub>")
     return "\n".join(out) + "\n"

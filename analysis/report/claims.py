@@ -39,7 +39,7 @@ from analysis.contract.layout import CLAIMS_LOCK, LEDGER_JSONL, LEDGER_MD
 from analysis.contract.records import Adjudication, Lens, Verdict
 from analysis.errors import CheckinError
 from analysis.fsutil import append_locked_many, atomic_write_many, clear_stale_temps, file_lock
-from analysis.provenance import git_commit, now_iso, sha256_file, tool_version
+from analysis.provenance import now_iso, sha256_file, tool_version
 from analysis.report.render import md_environment, render
 from analysis.schema.claims import ClaimScope, ClaimSpec, load_claims, parse_claims
 from analysis.schema.names import check_claim_names, claims_doc
@@ -153,7 +153,7 @@ def ledger_ref(checkin: Checkin) -> str:
 
 
 def adjudicate(checkin_dir: Path, *, claims_file: Path | None = None, template: Path | None = None,
-               dry_run: bool = False) -> list[Verdict]:
+               dry_run: bool = False, project: Path | None = None) -> list[Verdict]:
     """Adjudicate a check-in's claims and record them.
 
     Appends one entry per claim to the check-in's day ledgers (``CLAIMS.md`` and
@@ -167,6 +167,8 @@ def adjudicate(checkin_dir: Path, *, claims_file: Path | None = None, template: 
         template: a template whose claims to decide instead of the check-in's copy's (an
             edited one); not together with ``claims_file``.
         dry_run: decide and return the verdicts; write and append nothing.
+        project: the project root, whose git commit the entries and verdicts.json name
+            (default: the commit the check-in recorded).
 
     Returns:
         The verdicts, in the order the claims are declared.
@@ -185,7 +187,7 @@ def adjudicate(checkin_dir: Path, *, claims_file: Path | None = None, template: 
         return verdicts
     adj = Adjudication(id=uuid.uuid4().hex, time=now_iso(), checkin_id=checkin.checkin_id, experiment=checkin.experiment,
                        checkin=ledger_ref(checkin), template_sha256=source.template_sha256,
-                       tool_version=tool_version(), git_commit=git_commit(), rule=RULE, verdicts=tuple(verdicts),
+                       tool_version=tool_version(), git_commit=checkin.commit(project), rule=RULE, verdicts=tuple(verdicts),
                        claims_from=str(source.path), claims_sha256=source.claims_sha256)
     day = checkin.ledger_dir
     verdicts_json = {checkin.paths.verdicts_json: (json.dumps(adj.to_dict(), indent=1, sort_keys=True) + "\n").encode()}

@@ -344,7 +344,8 @@ def _label(name: str) -> TexSafe:
     return TexSafe("fig:" + re.sub(r"[^A-Za-z0-9-]", "-", name))
 
 
-def build_context(checkin: Checkin, verdicts: Sequence[Verdict], recorded: bool, placed: Placed) -> dict[str, Any]:
+def build_context(checkin: Checkin, verdicts: Sequence[Verdict], recorded: bool, placed: Placed, *,
+                  project: Path | None = None) -> dict[str, Any]:
     """Everything ``report.tex.j2`` prints, as plain data."""
     m = checkin.manifest
     names = Names()
@@ -383,7 +384,7 @@ def build_context(checkin: Checkin, verdicts: Sequence[Verdict], recorded: bool,
         "logs": [{**x.to_dict(), "variant": names(x.variant)} for x in m.logs], "template": m.template.to_dict(),
         "figure_hashes": [f.to_dict() for f in m.figures],
         "checkin_tool_version": m.tool_version, "checkin_git_commit": m.git_commit,
-        "report": stamp(), "schema_version": m.schema_version,
+        "report": stamp(checkin.commit(project)), "schema_version": m.schema_version,
     }
     n_cols = len(headline_table["columns"])
     # the value columns share what the variant column (0.2) leaves, their padding (2 \tabcolsep each,
@@ -541,7 +542,7 @@ def _clear_abandoned_compiles(out_dir: Path) -> None:
                 _clear_stale_compiles(sibling)
 
 
-def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
+def write_report(checkin_dir: Path, *, pdf: bool = True, project: Path | None = None) -> ReportResult:
     """Write ``report.tex`` (and compile ``report.pdf``) for a check-in.
 
     Uses ``verdicts.json`` when the claims were adjudicated, else adjudicates in memory
@@ -551,6 +552,8 @@ def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
     Args:
         checkin_dir: the folder holding the check-in's manifest.json.
         pdf: compile the PDF (when latexmk is installed).
+        project: the project root, whose git commit the report's provenance names (default:
+            the commit the check-in recorded).
 
     Returns:
         :class:`ReportResult`: the .tex, the PDF (None when skipped) and why it was skipped.
@@ -593,7 +596,7 @@ def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
             (dest,) = save(draw_distribution(spec), out_dir, name, ("pdf",))
             placed.distributions[verdict.claim_id] = dest.name
             assets.append(dest)
-        context = build_context(checkin, verdicts, recorded, placed)
+        context = build_context(checkin, verdicts, recorded, placed, project=project)
         context["claims_error"] = claims_error
         context["history"] = history_view.tex_context(checkin)  # page 1: report_history.tex.j2 (issue 14)
         tex = render(tex_environment(), "report.tex.j2", **context)
