@@ -35,7 +35,8 @@ def _runs_text(n: tuple[int, int], paired: bool) -> str:
 
 
 def improvement(ctx: Context, claimed: Improve) -> ImprovementResult:
-    """One claimed improvement judged on the context's usable runs (:func:`.rule.judge_improvement`).
+    """One claimed improvement judged on the runs the claim's numbers rest on
+    (:meth:`.Context.used`, :func:`.rule.judge_improvement`).
 
     Raises:
         ClaimsError: an unknown direction, a percentage min_effect of an incumbent that is 0.
@@ -44,8 +45,8 @@ def improvement(ctx: Context, claimed: Improve) -> ImprovementResult:
     if direction not in DIRECTIONS:
         raise ClaimsError(f"claim '{ctx.spec.id}': improves {metric}: direction '{direction}' is not one of {', '.join(DIRECTIONS)}")
     sign = DIRECTIONS[direction]
-    cand, cand_seeds = ctx.values(ctx.spec.candidate, metric, ctx.cand_ok)
-    inc, inc_seeds = ctx.values(ctx.incumbent, metric, ctx.inc_ok)
+    cand, cand_seeds = ctx.values(ctx.spec.candidate, metric, ctx.cand_used)
+    inc, inc_seeds = ctx.values(ctx.incumbent, metric, ctx.inc_used)
     effect_text = claimed.min_effect.text
     if not cand or not inc:
         who = ctx.spec.candidate if not cand else ctx.incumbent
@@ -94,15 +95,16 @@ def improvement(ctx: Context, claimed: Improve) -> ImprovementResult:
 
 
 def gate(ctx: Context, claimed: Gate) -> GateResult:
-    """One gate on every usable in-regime run of the candidate: the worst run decides.
+    """One gate on every in-regime run of the candidate the claim's numbers rest on
+    (:meth:`.Context.used`): the worst run decides.
 
     Raises:
         ClaimsError: an unknown operator.
     """
     if claimed.op not in OPS:
         raise ClaimsError(f"claim '{ctx.spec.id}': gate {claimed.metric}: operator '{claimed.op}' is not one of {', '.join(OPS)}")
-    cand, _ = ctx.values(ctx.spec.candidate, claimed.metric, ctx.cand_ok)
-    inc_mean = ctx.checkin.mean(ctx.incumbent, claimed.metric, ctx.inc_ok) if ctx.inc_ok else None
+    cand, _ = ctx.values(ctx.spec.candidate, claimed.metric, ctx.cand_used)
+    inc_mean = ctx.checkin.mean(ctx.incumbent, claimed.metric, ctx.inc_used) if ctx.inc_used else None
     relative = claimed.relative
     threshold: float | None
     if relative is not None:
@@ -163,11 +165,11 @@ def _proxy(checkin: Checkin, ctx: Context) -> ProxyView | None:
     try:
         _judge(proxy)
     except ClaimsError as err:  # e.g. a percentage of an incumbent that is 0 there: no view, said why
-        return ProxyView(other, tuple(proxy.cand_ok), tuple(proxy.inc_ok), (), (), (),
+        return ProxyView(other, tuple(proxy.cand_used), tuple(proxy.inc_used), (), (), (),
                          f"flown with {regime_text(other)}, while the claim is for {regime_text(ctx.regime)} "
                          f"(not computed there: {err})")
     lenses = (lens_performance(proxy), lens_safety(proxy))
-    return ProxyView(other, tuple(proxy.cand_ok), tuple(proxy.inc_ok), lenses, tuple(proxy.improvements),
+    return ProxyView(other, tuple(proxy.cand_used), tuple(proxy.inc_used), lenses, tuple(proxy.improvements),
                      tuple(proxy.gates), f"flown with {regime_text(other)}, while the claim is for {regime_text(ctx.regime)}: "
                                          "a claim is never judged on a proxy regime")
 
@@ -175,13 +177,13 @@ def _proxy(checkin: Checkin, ctx: Context) -> ProxyView | None:
 def _runs_needed(ctx: Context, verdict: str) -> int | None:
     """Runs per side that would likely decide an undecided claim: the most any open improvement
     needs; None when a spread is unknown (one run a side) or the claim is not short of runs."""
-    if verdict != INCONCLUSIVE or not (ctx.cand_ok and ctx.inc_ok):
+    if verdict != INCONCLUSIVE or not (ctx.cand_used and ctx.inc_used):
         return None
     open_ = [i for i in ctx.improvements if i.status in ("uncertain", "too_few_runs")]
     if any(i.runs_needed is None for i in open_):
         return None
     needs = [i.runs_needed for i in open_ if i.runs_needed is not None]
-    short = min(len(ctx.cand_ok), len(ctx.inc_ok)) < ctx.spec.evidence.min_runs
+    short = min(len(ctx.cand_used), len(ctx.inc_used)) < ctx.spec.evidence.min_runs
     if needs:
         return max(needs)
     return ctx.spec.evidence.min_runs if short else None
@@ -209,7 +211,7 @@ def evaluate_claim(checkin: Checkin, spec: ClaimSpec) -> Verdict:
     _judge(ctx)
     lenses = tuple(fn(ctx) for fn in LENSES.values())
     accepted = (f"every claimed improvement is larger than its min_effect and every gate holds on every run, in "
-                f"{regime_text(regime) or 'every regime'}, on {len(ctx.cand_ok)} vs {len(ctx.inc_ok)} runs")
+                f"{regime_text(regime) or 'every regime'}, on {len(ctx.cand_used)} vs {len(ctx.inc_used)} runs")
     verdict, reasons = decide(lenses, accepted)
     regime_lens = lenses[0]
     proxy = _proxy(checkin, ctx) if regime_lens.status == UNSURE else None

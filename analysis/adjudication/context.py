@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 from analysis.contract.folder import Checkin
@@ -27,8 +28,9 @@ def regime_text(regime: dict[str, str]) -> str:
 
 @dataclass
 class Context:
-    """One claim on one check-in: the runs it is judged on (``cand_runs``/``inc_runs``: in the
-    regime, any status) and, once judged, its improvements and gates."""
+    """One claim on one check-in: its variants' runs in the regime (``cand_runs``/``inc_runs``:
+    any status; ``cand_ok``/``inc_ok``: those flown ``ok``), the runs its numbers rest on
+    (``cand_used``/``inc_used``) and, once judged, its improvements and gates."""
 
     checkin: Checkin
     spec: ClaimSpec
@@ -46,6 +48,38 @@ class Context:
     @property
     def inc_ok(self) -> list[str]:
         return [r.run for r in self.inc_runs if r.status == "ok"]
+
+    @property
+    def metrics(self) -> list[str]:
+        """Every metric the claim names: its improvements' and its gates'."""
+        return list(dict.fromkeys([i.metric for i in self.spec.improves] + [g.metric for g in self.spec.gates]))
+
+    def used(self, variant: str, runs: Sequence[str]) -> list[str]:
+        """The runs of ``runs`` whose values the Headline rule uses for every metric the claim
+        names (:func:`analysis.contract.headline.headline`: not damaged, a value, coverage):
+        the runs a claim's numbers rest on, which its run counts, intervals and gates all use."""
+        keep = set(runs)
+        for metric in self.metrics:
+            keep &= set(self.checkin.headline(variant, metric, runs).runs)
+        return [r for r in runs if r in keep]
+
+    def left_out(self, variant: str, runs: Sequence[str]) -> dict[str, list[str]]:
+        """Why each of ``runs`` is not among :meth:`used`: the Headline's exclusions, per run."""
+        out: dict[str, list[str]] = {}
+        for metric in self.metrics:
+            for ex in self.checkin.headline(variant, metric, runs).excluded:
+                out.setdefault(ex.run, [])
+                if ex.why not in out[ex.run]:
+                    out[ex.run].append(ex.why)
+        return out
+
+    @cached_property
+    def cand_used(self) -> list[str]:
+        return self.used(self.spec.candidate, self.cand_ok)
+
+    @cached_property
+    def inc_used(self) -> list[str]:
+        return self.used(self.incumbent, self.inc_ok)
 
     def values(self, variant: str, metric: str, runs: Sequence[str]) -> tuple[list[float], list[int | str | None]]:
         """The values ``metric``'s headline rests on for ``variant`` over ``runs``, and each one's seed."""

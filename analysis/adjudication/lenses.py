@@ -23,8 +23,8 @@ def _run_regime(run: RunRecord, keys: list[str]) -> str:
 def lens_regime(ctx: Context) -> Lens:
     keys = ctx.checkin.regime_keys
     if not keys:
-        return Lens("regime", PASS, (f"no regime keys declared: judged on every run ({len(ctx.cand_ok)} "
-                                     f"{ctx.spec.candidate}, {len(ctx.inc_ok)} {ctx.incumbent})",))
+        return Lens("regime", PASS, (f"no regime keys declared: judged on every run ({len(ctx.cand_used)} "
+                                     f"{ctx.spec.candidate}, {len(ctx.inc_used)} {ctx.incumbent})",))
     if not ctx.regime:
         return Lens("regime", UNSURE, ("the claim does not state the regime it will fly in",))
     regime = regime_text(ctx.regime)
@@ -39,8 +39,8 @@ def lens_regime(ctx: Context) -> Lens:
                            f"a claim for {regime} is never judged on a proxy")
     if reasons:
         return Lens("regime", UNSURE, tuple(reasons))
-    return Lens("regime", PASS, (f"judged with {regime}: {len(ctx.cand_ok)} {ctx.spec.candidate} run(s), "
-                                 f"{len(ctx.inc_ok)} {ctx.incumbent} run(s)",))
+    return Lens("regime", PASS, (f"judged with {regime}: {len(ctx.cand_used)} {ctx.spec.candidate} run(s), "
+                                 f"{len(ctx.inc_used)} {ctx.incumbent} run(s)",))
 
 
 def _not_judged(ctx: Context, name: str) -> Lens | None:
@@ -134,15 +134,23 @@ def _records_sufficient(ctx: Context) -> list[str]:
 
 
 def _enough_runs(ctx: Context) -> list[str]:
-    """At least ``min_runs`` usable runs per side in the regime (one each: the spread is unknown)."""
+    """At least ``min_runs`` usable runs per side in the regime (one each: the spread is unknown):
+    the runs the claim's numbers rest on (:meth:`.Context.used`), so the count is the intervals'."""
     need = ctx.spec.evidence.min_runs
-    n_c, n_i = len(ctx.cand_ok), len(ctx.inc_ok)
-    if not n_c or not n_i:
+    if not ctx.cand_ok or not ctx.inc_ok:
         return ["not judged: no usable runs of both variants in the claimed regime (see regime)"]
+    n_c, n_i = len(ctx.cand_used), len(ctx.inc_used)
     if n_c == n_i == 1 and need > 1:
         return [f"one run each: the run-to-run spread is unknown (min_runs {need} per side)"]
-    return [f"{variant} has {n} usable run{'s' if n != 1 else ''} in the claimed regime, fewer than min_runs {need}"
-            for variant, n in ((ctx.spec.candidate, n_c), (ctx.incumbent, n_i)) if n < need]
+    out = []
+    for variant, ok, n in ((ctx.spec.candidate, ctx.cand_ok, n_c), (ctx.incumbent, ctx.inc_ok, n_i)):
+        if n >= need:
+            continue
+        why = sorted({w for ws in ctx.left_out(variant, ok).values() for w in ws})
+        left = f" ({len(ok) - n} more left out of its values: {', '.join(why)})" if len(ok) > n else ""
+        out.append(f"{variant} has {n} usable run{'s' if n != 1 else ''} in the claimed regime{left}, "
+                   f"fewer than min_runs {need}")
+    return out
 
 
 #: the evidence lens's checks, in report order: each gives the reasons the evidence is short
@@ -155,7 +163,7 @@ def lens_evidence(ctx: Context) -> Lens:
     reasons = list(dict.fromkeys(r for check in EVIDENCE_CHECKS for r in check(ctx)))
     if reasons:
         return Lens("evidence", UNSURE, tuple(reasons))
-    n_c, n_i = len(ctx.cand_ok), len(ctx.inc_ok)
+    n_c, n_i = len(ctx.cand_used), len(ctx.inc_used)
     checked = ", witnesses agree with the Pinocchio recomputation" if ctx.checkin.manifest.witness_check else ""
     return Lens("evidence", PASS, (f"{n_c} + {n_i} ok runs (min_runs {ctx.spec.evidence.min_runs} per side), every "
                                    f"involved metric has >= {ctx.spec.evidence.min_samples} samples{checked}",))

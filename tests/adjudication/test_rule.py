@@ -57,6 +57,43 @@ def test_min_runs_per_side(tmp_path: Path) -> None:
     assert evaluate_claim(checkin({"cand": flown(0.8, 3), "inc": flown(1.0, 3)}), spec(LOWER)).verdict == ACCEPT
 
 
+def _low_coverage(c, run: str, metric: str = "pe"):
+    """``c`` with ``run``'s record of ``metric`` at coverage 0.6 (< min_coverage 0.95): the
+    Headline leaves its value out."""
+    import dataclasses
+
+    metrics = tuple(dataclasses.replace(m, coverage=0.6, min_coverage=0.95) if (m.run, m.metric) == (run, metric)
+                    else dataclasses.replace(m, coverage=1.0, min_coverage=0.95) for m in c.metrics)
+    return dataclasses.replace(c, metrics=metrics)
+
+
+def test_min_runs_counts_the_runs_the_values_rest_on() -> None:
+    """A run whose record is low-coverage is left out of the Headline's values, so it is not a
+    usable run of the claim: the reason's counts, the interval's n, the gates, the runs needed
+    and the accept text all rest on the same runs. (Before: "cand has 2 usable runs" counted it
+    while the interval rested on 1, and with 3 runs no count was short at all.)"""
+    two = _low_coverage(checkin({"cand": flown(0.8, 2, extra={"z": 1.0}), "inc": flown(1.0, 3, extra={"z": 1.0})}),
+                        "cand-1")
+    v = evaluate_claim(two, spec(LOWER, gates=(Gate("z", "<=", value=2.0, relative=None),)))
+    imp = v.improvements[0]
+    assert v.verdict == INCONCLUSIVE and imp.n_candidate == 1 and imp.n_incumbent == 3
+    assert "cand has 1 usable run in the claimed regime (1 more left out of its values: low coverage), " \
+           "fewer than min_runs 3" in v.reasons, v.reasons
+    assert not any("2 usable runs" in r for r in v.reasons)
+    assert v.gates[0].reason.endswith("(1 run)")  # the gate rests on the same run
+    three = _low_coverage(checkin({"cand": flown(0.8, 3), "inc": flown(1.0, 3)}), "cand-2")
+    v = evaluate_claim(three, spec(LOWER))
+    imp = v.improvements[0]
+    assert imp.n_candidate == 2 and imp.status == "too_few_runs"
+    assert "cand has 2 usable runs in the claimed regime (1 more left out of its values: low coverage), " \
+           "fewer than min_runs 3" in v.reasons, v.reasons
+    assert v.runs_needed == 3
+    regime = next(lens for lens in v.lenses if lens.name == "regime")
+    assert regime.reasons == ("judged with targeting=on: 2 cand run(s), 3 inc run(s)",)
+    # the same runs without the weak record: an ACCEPT on 3 vs 3 (nothing else differs)
+    assert evaluate_claim(checkin({"cand": flown(0.8, 3), "inc": flown(1.0, 3)}), spec(LOWER)).verdict == ACCEPT
+
+
 def test_one_run_each_never_accepts() -> None:
     one = checkin({"cand": flown(0.5, 1), "inc": flown(1.0, 1)})
     for min_runs in (1, 3):
