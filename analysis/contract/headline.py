@@ -149,10 +149,11 @@ def exclusion_counts(excluded: Iterable[Exclusion]) -> str:
     return ", ".join(f"{counts[k]} {k}" for k in EXCLUSION_KINDS if k in counts)
 
 
-def exclusion_note(heads: Iterable[Headline], name: Callable[[str], str] = str) -> list[str]:
+def exclusion_note(heads: Iterable[Headline], name: Callable[[str], str] = str, *,
+                   run_name: Callable[[str], str] = str) -> list[str]:
     """One line per run left out of any of ``heads``, the same words in every output:
     ``run r7 (low_onset): low coverage: pe_p99, pe_median (coverage 0.62 < 0.95)``
-    (``name``: how the output prints a variant's name)."""
+    (``name``, ``run_name``: how the output prints a variant's name and a run's id)."""
     out: dict[tuple[str, str, str], dict[str, list[str]]] = {}
     for h in heads:
         for e in h.excluded:
@@ -161,7 +162,7 @@ def exclusion_note(heads: Iterable[Headline], name: Callable[[str], str] = str) 
     lines = []
     for (run, variant, why), by_detail in out.items():
         parts = [", ".join(metrics) + (f" ({detail})" if detail else "") for detail, metrics in by_detail.items()]
-        lines.append(f"run {run} ({name(variant)}): {why}: {'; '.join(parts)}")
+        lines.append(f"run {run_name(run)} ({name(variant)}): {why}: {'; '.join(parts)}")
     return lines
 
 

@@ -7,7 +7,8 @@ figure font has no glyph for by ``[U+XXXX]`` (as the LaTeX report does), so a na
 changes meaning, never raises and never draws an empty box.
 
 :func:`short_name` shortens a long name where space is short (legends, table cells), keeping
-its start and end; the report lists each shortened name once in full.
+its start and end; the report and the terminal list each shortened name once in full, up to a
+bound (:func:`bounded`).
 """
 from __future__ import annotations
 
@@ -20,6 +21,19 @@ NAME_LIMIT = 32
 ELLIPSIS = "\u2026"
 
 
+def flat_name(name: str) -> str:
+    """``name`` on one line: line breaks and other control characters become spaces."""
+    return "".join(" " if unicodedata.category(c).startswith(("C", "Zl", "Zp")) else c for c in name)
+
+
+def bounded(text: str, limit: int) -> str:
+    """``text`` when it has at most ``limit`` characters, else its first ``limit`` and how many
+    characters it has in all (the check-in's JSON files keep every name whole)."""
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}{ELLIPSIS} [{len(text):,} characters in all; the check-in's JSON files hold it whole]"
+
+
 def short_name(name: str, limit: int = NAME_LIMIT) -> str:
     """``name`` when it has at most ``limit`` characters, else its start and end around an
     ellipsis (``limit`` characters in all); line breaks and other control characters become
@@ -28,7 +42,7 @@ def short_name(name: str, limit: int = NAME_LIMIT) -> str:
     >>> short_name("a" * 40, 12)
     'aaaaaaaa…aaa'
     """
-    flat = "".join(" " if unicodedata.category(c).startswith(("C", "Zl", "Zp")) else c for c in name)
+    flat = flat_name(name)
     if len(flat) <= limit:
         return flat
     tail = max(1, (limit - 1) // 4)

@@ -38,13 +38,12 @@ from analysis.fsutil import atomic_write_bytes, atomic_write_text, confined, fil
 from analysis.inference import Interval
 from analysis.plots.distribution import draw as draw_distribution
 from analysis.plots.overlay import save
-from analysis.plots.text import short_name
+from analysis.plots.text import bounded, short_name
 from analysis.provenance import stamp
 from analysis.report import history_view
 from analysis.report.claims import evaluate
 from analysis.report.render import (
     TexSafe,
-    bounded,
     number_form,
     render,
     tex_change,

@@ -24,6 +24,7 @@ import jinja2
 from jinja2.sandbox import SandboxedEnvironment
 
 from analysis.errors import CheckinError
+from analysis.plots.text import bounded
 from analysis.resources import REPORT_TEMPLATES
 
 #: The jinja2 templates of this stage.
@@ -133,14 +134,6 @@ TEX_TEXT_LIMIT = 2000
 _PIECES_PER_LINE = 400
 
 
-def bounded(text: str, limit: int = TEX_TEXT_LIMIT) -> str:
-    """``text`` when it has at most ``limit`` characters, else its first ``limit`` and how many
-    characters it has in all."""
-    if len(text) <= limit:
-        return text
-    return f"{text[:limit]}\u2026 [{len(text):,} characters in all; the check-in's JSON files hold it whole]"
-
-
 def _lines(pieces: list[str]) -> str:
     """The pieces joined, a ``%`` line end every :data:`_PIECES_PER_LINE` (never before a space:
     TeX skips a line's leading spaces)."""
@@ -169,7 +162,7 @@ def tex_escape(value: Any, breaks: bool = True, long_run: int = _LONG_RUN, every
     than :data:`TEX_TEXT_LIMIT` characters is cut there (:func:`bounded`), and a long value
     spans several lines of the .tex.
     """
-    pieces = [_escape_char(ch) for ch in bounded(str(value))]
+    pieces = [_escape_char(ch) for ch in bounded(str(value), TEX_TEXT_LIMIT)]
     if len(pieces) <= long_run or not breaks:
         return _lines(pieces)
     out: list[str] = []

@@ -33,3 +33,23 @@ def test_values_show_their_spread_and_what_they_rest_on() -> None:
     assert "(4/5)" in rows["damping"]  # four of its five runs have a value: the headline's mark
     assert "± the half-width of the 95 % t-interval" in table
     assert table.splitlines()[-1] == "  run damping_s2 (damping): no value: pe_p99"
+
+
+def test_a_long_variant_name_is_shortened_and_listed_once_bounded() -> None:
+    """A 250,000-character variant name (from a log's metadata or file name) printed the table's
+    rows, footer and notes 250,000 characters wide. Its cell is shortened as the report's tables
+    shorten it (start ... end, 32 characters) and the name listed once below up to 300
+    characters with its length (runs.json keeps it whole); a short name is left alone."""
+    long_name = "v" * 250_000 + "END"
+    r1, m1 = _records("incumbent", [0.17, 0.18])
+    r2, m2 = _records(long_name, [0.15, None])
+    table = summary_table(r1 + r2, m1 + m2, ["pe_p99"], "incumbent")
+    lines = table.splitlines()
+    assert max(map(len, lines)) < 600, max(map(len, lines))
+    short = "v" * 24 + "\u2026" + "vvvvEND"  # 32 characters: 24 of the start, 7 of the end
+    assert any(line.startswith(f"  {short} ") for line in lines[2:4]), lines[:4]
+    assert f"  run {short[:20]}" in table and f"({short}): no value: pe_p99" in table  # the note's run and variant
+    listed = lines[lines.index("names shortened above, in full:") + 1:]
+    assert f"  {short}: {'v' * 300}\u2026 [250,003 characters in all; the check-in's JSON files hold it whole]" in listed
+    assert len(listed) == 2  # the variant and its run's id (the run left out), each once
+    assert "incumbent" in lines[2] and "names shortened" not in summary_table(r1, m1, ["pe_p99"], "incumbent")

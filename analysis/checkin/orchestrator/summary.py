@@ -5,6 +5,11 @@ from collections.abc import Sequence
 
 from analysis.contract.headline import MARK_LEGEND, Headline, exclusion_note, headline, with_mark
 from analysis.contract.records import MetricRecord, RunRecord
+from analysis.plots.text import bounded, flat_name, short_name
+
+#: A shortened name is listed in full under the table up to this many characters (the report's
+#: bound); runs.json and the manifest hold it whole.
+FULL_NAME_LIMIT = 300
 
 
 def _fmt(x: float) -> str:
@@ -35,8 +40,19 @@ def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], me
                   incumbent: str) -> str:
     """Variants as rows (incumbent first, marked), ``metrics`` as columns: each variant's
     headline value (:mod:`analysis.contract.headline`) with its spread and its mark (:func:`cell`),
-    the runs left out of a value listed below; a variant with a run that is not ``ok`` says so."""
+    the runs left out of a value listed below; a variant with a run that is not ``ok`` says so.
+    A long name (variant, run) is shortened as the report's tables and the figures' legends
+    shorten it (:func:`analysis.plots.text.short_name`) and listed once in full below, up to
+    :data:`FULL_NAME_LIMIT` characters."""
     by_id = {r.run: r for r in runs}
+    long: dict[str, str] = {}
+
+    def name(text: str) -> str:
+        short = short_name(text)
+        if short != flat_name(text):
+            long.setdefault(text, short)
+        return short
+
     variants = sorted(dict.fromkeys(r.variant for r in runs), key=lambda v: (v != incumbent, v))
     header = ["variant", "runs", *metrics]
     rows = []
@@ -44,7 +60,7 @@ def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], me
     for v in variants:
         mine = [r for r in runs if r.variant == v]
         bad = sorted({r.status for r in mine} - {"ok"})
-        row = [("* " if v == incumbent else "  ") + v + (f" [{','.join(bad)}]" if bad else ""), str(len(mine))]
+        row = [("* " if v == incumbent else "  ") + name(v) + (f" [{','.join(bad)}]" if bad else ""), str(len(mine))]
         for m in metrics:
             h = headline(records, v, m, runs=by_id)
             heads.append(h)
@@ -56,10 +72,13 @@ def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], me
         return "  ".join(x.ljust(w) if i == 0 else x.rjust(w) for i, (x, w) in enumerate(zip(cells, widths, strict=True)))
 
     out = [line(header), line(["-" * w for w in widths]), *(line(r) for r in rows),
-           f"* incumbent ({incumbent}); values are means over a variant's runs, ± the half-width of the "
+           f"* incumbent ({name(incumbent)}); values are means over a variant's runs, ± the half-width of the "
            "95 % t-interval of the mean (none with one run)"]
-    notes = exclusion_note(heads)
+    notes = exclusion_note(heads, name, run_name=name)
     if notes:
         out.append(MARK_LEGEND + ":")
         out += [f"  {n}" for n in notes]
+    if long:
+        out.append("names shortened above, in full:")
+        out += [f"  {short}: {bounded(flat_name(full), FULL_NAME_LIMIT)}" for full, short in long.items()]
     return "\n".join(out)
