@@ -28,7 +28,7 @@ EXIT_CODES = """exit codes:
        marked partial; --allow-partial accepts it), wiki-check found problems, a claim was
        rejected with --fail-on-reject, a metric stepped on the night with --fail-on-regression,
        the history could not be appended, info could not read some of its logs, place found no
-       evidence block for the check-in, the nightly's report did not compile
+       evidence block for the check-in, a report did not compile (its .tex kept)
   2    nothing done: bad input (one line names the file and what is wrong)
   130  interrupted"""
 

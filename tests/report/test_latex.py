@@ -179,3 +179,28 @@ def test_compile_timeout_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(ReportError, match=r"did not finish within 2 s; report.pdf not updated"):
         compile_pdf(tex, [], timeout_s=2)
     assert not (tmp_path / "report.pdf").exists() and not list(tmp_path.glob(".compile-*"))
+
+
+@pytest.mark.skipif(not HAVE_TEX, reason="latexmk not installed")
+def test_checkin_report_alone_exits_1_on_a_failed_compile_keeping_the_tex(checkin_dir: Path, tmp_path: Path,
+                                                                           monkeypatch, capsys) -> None:
+    """A report that cannot compile is "done, but failing" as in the nightly: exit 1 (was 2,
+    "nothing done"), pdflatex's error in one line, the source it refers to kept beside its log,
+    the page still written with --html; a folder that is no check-in stays exit 2."""
+    import analysis.report.render as render
+
+    broken = tmp_path / "templates"
+    shutil.copytree(render.TEMPLATES_DIR, broken)
+    page = broken / "report.tex.j2"
+    page.write_text(page.read_text().replace("\\begin{document}", "\\begin{document}\n\\undefinedbrevemacro", 1))
+    monkeypatch.setattr(render, "TEMPLATES_DIR", broken)
+    capsys.readouterr()
+    assert cli.main(["report", str(checkin_dir), "--html"]) == cli.EXIT_INCOMPLETE
+    out, err = capsys.readouterr()
+    said = [line for line in err.splitlines() if line.startswith("checkin report: ")]
+    assert len(said) == 1 and "! Undefined control sequence." in said[0], err
+    (failed,) = (checkin_dir.parent / "reports").glob("run_*/report.failed.tex")
+    assert "\\undefinedbrevemacro" in failed.read_text() and failed.with_name("report.log").is_file()
+    assert f"wrote {failed}" in out and (checkin_dir / "index.html").is_file()
+    assert not list((checkin_dir.parent / "reports").glob("run_*/report.pdf"))
+    assert cli.main(["report", str(tmp_path)]) == cli.EXIT_ERROR  # bad input: nothing done
