@@ -8,11 +8,8 @@ would hide a page that no longer draws.
 """
 from __future__ import annotations
 
-import json
 import os
-import re
 from collections.abc import Iterator
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -21,10 +18,7 @@ from pagekit import CHROMEDRIVER, CHROMIUM, CHROMIUM_FLAGS, HOSTILE_NAMES, HOSTI
 
 from analysis import cli
 from analysis.demo.campaign import DEFAULT_CAMPAIGN, simulate_campaign
-from analysis.demo.config import load_campaign
-from analysis.demo.mcapio import write_run
-from analysis.demo.simulate import simulate_run
-from analysis.resources import DEMO_TEMPLATE
+from tests.hostile_world import claims_naming, hostile_logs, hostile_template
 
 
 @pytest.fixture(scope="session")
@@ -45,44 +39,14 @@ def demo_world(tmp_path_factory: pytest.TempPathFactory) -> DemoWorld:
                      project / "logs" / "history" / "demo_inspection" / "index.html", junit, summary)
 
 
-def _hostile_template(tmp: Path, logs: Path) -> Path:
-    text = DEMO_TEMPLATE.read_text()
-    head = text.split("\nclaims:\n")[0]
-    head = re.sub(r"(?m)^  path: .*$", f"  path: {logs}", head)
-    head = re.sub(r"(?m)^  demo_campaign: .*$", "", head)
-    head = re.sub(r"(?m)^  root: logs$", f"  root: {tmp / 'out'}", head)
-    head = head.replace('title: "Demo inspection pass: nightly check-in"',
-                        f"title: {json.dumps(HOSTILE_TITLE, ensure_ascii=False)}")
-    head = head.replace('    title: "Singularity witness s_min(J_oplus), undamped"',
-                        f"    title: {json.dumps('s_min ' + XSS, ensure_ascii=False)}")
-    lines = ["claims:"]
-    for i, name in enumerate(HOSTILE_NAMES):
-        lines += [f"  - id: hostile_{i}",
-                  f"    candidate: {json.dumps(name, ensure_ascii=False)}", '    regime: {targeting: "on"}',
-                  "    improves: [{metric: pe_median, direction: lower}]",
-                  '    gates: [{metric: s_min_J_min, op: ">=", value: 0.0025}]', "    evidence: {min_samples: 100}"]
-    template = tmp / "checkin.yaml"
-    template.write_text(head + "\n" + "\n".join(lines) + "\n")
-    return template
-
-
 @pytest.fixture(scope="session")
 def hostile_checkin(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A check-in of real demo logs (the 60 s pass at 10 Hz, seed 0) whose variants, claims, title and a figure
     title are hostile; run, adjudicated, its page written by ``checkin report --html``."""
     tmp = tmp_path_factory.mktemp("publish_hostile")
-    campaign = load_campaign(DEFAULT_CAMPAIGN)
-    logs = tmp / "mcap"
-    logs.mkdir()
-    specs = {s.variant: s for s in campaign.runs(variants=["incumbent", "low_onset"], rate=10.0, seeds=1)}
-    for variant, spec in specs.items():
-        flight = simulate_run(spec.params, spec.seed)
-        if variant == "incumbent":
-            write_run(flight, spec, logs / "incumbent.mcap")
-            continue
-        for i, name in enumerate(HOSTILE_NAMES):
-            write_run(flight, replace(spec, variant=name), logs / f"hostile_{i}.mcap")
-    template = _hostile_template(tmp, logs)
+    logs = hostile_logs(tmp / "mcap", HOSTILE_NAMES, rate=10.0, seeds=1)
+    claims = claims_naming(HOSTILE_NAMES, '{metric: s_min_J_min, op: ">=", value: 0.0025}')
+    template = hostile_template(tmp, logs, claims, title=HOSTILE_TITLE, figure_title="s_min " + XSS)
     folder = tmp / "out" / "logs_Dec14_26" / "demo_inspection" / "run" / "checkin_PM0130"
     assert cli.main(["run", str(template), "--out", str(folder), "--no-cache", "--jobs", "1", "--project", str(tmp)]) == 0
     assert cli.main(["adjudicate", str(folder)]) in (0, 1)

@@ -8,23 +8,17 @@ name), so the whole pipeline runs as it does at night.
 """
 from __future__ import annotations
 
-import json
 import random
 import re
 import shutil
 import subprocess
 import unicodedata
-from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
 from analysis import cli
-from analysis.demo.campaign import DEFAULT_CAMPAIGN
-from analysis.demo.config import load_campaign
-from analysis.demo.mcapio import write_run
-from analysis.demo.simulate import simulate_run
-from analysis.resources import DEMO_TEMPLATE
+from tests.hostile_world import claims_naming, hostile_logs, hostile_template
 
 HAVE_TEX = shutil.which("latexmk") is not None and shutil.which("pdftotext") is not None
 pytestmark = [pytest.mark.tex, pytest.mark.skipif(not HAVE_TEX, reason="latexmk/pdftotext not installed")]
@@ -80,44 +74,17 @@ def _code_spans(line: str) -> list[str]:
     return out
 
 
-def _names_and_claims(names: list[str]) -> str:
-    lines = ["claims:"]
-    for i, name in enumerate(names):
-        lines += [f"  - id: hostile_{i}", f"    candidate: {json.dumps(name, ensure_ascii=False)}", "    regime: {targeting: \"on\"}",
-                  "    improves: [{metric: pe_median, direction: lower}]",
-                  "    gates: [{metric: s_min_J_frac_below, op: \"<=\", value: 0.05}]", "    evidence: {min_samples: 100}"]
-    return "\n".join(lines) + "\n"
-
-
 def _world(tmp: Path, names: list[str]) -> tuple[Path, Path]:
     """Demo logs (the incumbent and one low-onset flight under every hostile name), a template
-    whose claims name them, and a wiki page with an evidence block of the whole check-in."""
-    campaign = load_campaign(DEFAULT_CAMPAIGN)
-    logs = tmp / "mcap"
-    logs.mkdir(parents=True)
-    specs = {s.variant: s for s in campaign.runs(variants=["incumbent", "low_onset"], rate=10.0, duration=30.0)}
-    for variant, spec in specs.items():
-        flight = simulate_run(spec.params, spec.seed)
-        if variant == "incumbent":
-            write_run(flight, spec, logs / "incumbent.mcap")
-            continue
-        for i, name in enumerate(names):
-            write_run(flight, replace(spec, variant=name), logs / f"hostile_{i}.mcap")
-    text = DEMO_TEMPLATE.read_text()
-    head = text.split("\nclaims:\n")[0]
-    head = re.sub(r"(?m)^  path: .*$", f"  path: {logs}", head)
-    head = re.sub(r"(?m)^  demo_campaign: .*$", "", head)
-    head = re.sub(r"(?m)^  root: logs$", f"  root: {tmp / 'out'}", head)
-    # the template's own words are as hostile: a title, a figure's title, label and caption
-    head = head.replace('title: "Demo inspection pass: nightly check-in"', f"title: {json.dumps(TITLE, ensure_ascii=False)}")
-    head = head.replace('    title: "Singularity witness s_min(J_oplus), undamped"',
-                        f"    title: {json.dumps(FIGURE_TITLE, ensure_ascii=False)}")
-    template = tmp / "checkin.yaml"
-    template.write_text(head + "\n" + _names_and_claims(names))
+    whose claims name them (tests/hostile_world.py; the template's own words as hostile: a
+    title, a figure's title), and a wiki page with an evidence block of the whole check-in."""
+    logs = hostile_logs(tmp / "mcap", names, rate=10.0, duration=30.0)
+    claims = claims_naming(names, '{metric: s_min_J_frac_below, op: "<=", value: 0.05}')
+    template = hostile_template(tmp, logs, claims, title=TITLE, figure_title=FIGURE_TITLE)
     wiki = tmp / "wiki"
     (wiki / "assets").mkdir(parents=True)
-    claims = ",".join(f"hostile_{i}" for i in range(len(names)))
-    (wiki / "page.md").write_text(f"# Page\n\n<!-- evidence:begin id=h figures=s_min_J metrics=pe_p99 claims={claims} -->\n"
+    claims_ids = ",".join(f"hostile_{i}" for i in range(len(names)))
+    (wiki / "page.md").write_text(f"# Page\n\n<!-- evidence:begin id=h figures=s_min_J metrics=pe_p99 claims={claims_ids} -->\n"
                                   "<!-- evidence:end -->\n")
     return template, wiki
 
