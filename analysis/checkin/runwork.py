@@ -27,8 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from analysis.checkin.alignment import is_latched
 from analysis.checkin.quality import signal_notes, signal_problems
-from analysis.checkin.signals import Signals, evaluate_signals, is_latched, window_mask
+from analysis.checkin.signals import Signals, evaluate_signals, window_mask
 from analysis.checkin.witness_check import check_witnesses
 from analysis.contract.records import (
     QUANTILE_LEVELS,

@@ -82,7 +82,7 @@ class RunsSpec:
 class AlignmentSpec:
     """The common time base: the clock topic's times (its log times, or the stamp field
     ``time`` names), the default method, the template-wide tolerance (None: each signal's
-    own, from its topic's rate; :func:`analysis.checkin.signals.alignment_rule`) and the
+    own, from its topic's rate; :func:`analysis.checkin.alignment.alignment_rule`) and the
     coverage a metric needs (``min_coverage``)."""
 
     clock: str

@@ -208,7 +208,8 @@ def _aligned_by_the_rule(path: Path, template, signals: dict) -> dict:
     """The starter writes no tolerance (nor ``align``): the run aligns each signal by the one
     rule, which gives a sampled signal 5 typical periods of its own topic (the time-weighted
     median interval, computed here with numpy) and a state or a one-shot topic no bound."""
-    from analysis.checkin.signals import evaluate_signals, is_latched
+    from analysis.checkin.alignment import is_latched
+    from analysis.checkin.signals import evaluate_signals
     from analysis.ingest import open_log
 
     log = open_log(path, cache_dir=False)

@@ -205,7 +205,7 @@ def test_text_is_a_phase_only_with_few_values_that_persist(tmp_path: Path, capsy
 
 def test_every_signal_is_aligned_by_the_one_rule_and_the_starter_writes_only_what_it_lacks(tmp_path: Path,
                                                                                           capsys) -> None:
-    """The starter asks the check-in's alignment rule (analysis.checkin.signals.alignment_rule)
+    """The starter asks the check-in's alignment rule (analysis.checkin.alignment.alignment_rule)
     and writes no tolerance: each sampled signal gets 5 typical periods of its own topic
     (computed here from the log times with numpy), the one-message topic is a constant (a value
     from the clock's first sample on), and ``hold: true`` only on what the rule would sample but

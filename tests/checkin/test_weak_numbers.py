@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from analysis.checkin.alignment import TOLERANCE_PERIODS, alignment_rule, is_latched, is_state
 from analysis.checkin.orchestrator.summary import summary_table
-from analysis.checkin.signals import TOLERANCE_PERIODS, alignment_rule, is_latched, is_state
 from analysis.cli import EXIT_ERROR, EXIT_OK
 from analysis.cli import main as cli_main
 from analysis.contract.folder import load_checkin

@@ -5,7 +5,7 @@ The logs' structure gives every topic's timing (nothing decoded); the most relev
 decoded once each (:mod:`.survey`, bounded); their fields become candidates with a role
 (:mod:`.candidates`: measures, vectors, orientations as an angle, joints by name, phases, states;
 never a time stamp); a few are made active, with a steady clock (:mod:`.choose`); each signal is
-aligned by the check-in's own rule (:func:`analysis.checkin.signals.alignment_rule`: its own
+aligned by the check-in's own rule (:func:`analysis.checkin.alignment.alignment_rule`: its own
 topic's rate, states held, one-shot topics constant), so the starter writes an alignment key only
 where the rule alone would not fit (``hold: true``); the text is written with every name quoted
 (:mod:`.render`, :mod:`.text`).

@@ -15,7 +15,7 @@ Each candidate has a role, which decides whether it can be active and what a met
 - ``state``: bools and integers with few values (modes, flags, enums): held, never a metric;
 - ``constant``, ``text``: a field that never changes, free text (log lines): listed, not active.
 
-Each candidate is aligned by the check-in's own rule (:func:`analysis.checkin.signals.alignment_rule`,
+Each candidate is aligned by the check-in's own rule (:func:`analysis.checkin.alignment.alignment_rule`,
 asked with the topic's log times and the values the run will see): the starter writes no
 tolerance, and ``hold: true`` only where the rule would sample what the starter judges a state
 (an ``int32`` mode, a flag picked by name) or a topic published twice (one log time is a
@@ -33,8 +33,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from analysis.checkin.alignment import alignment_rule, is_state, period_ns
 from analysis.checkin.fields import FieldError, field_values
-from analysis.checkin.signals import alignment_rule, is_state, period_ns
 from analysis.checkin.starter.facts import TopicFacts
 from analysis.checkin.starter.text import ident, shown
 from analysis.ingest.info import string_rows

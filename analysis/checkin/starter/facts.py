@@ -1,6 +1,6 @@
 """One topic as the starter sees it before decoding anything: its schema, its timing from the
 index, how relevant it is. (How each of its signals is aligned is the check-in's own rule,
-:func:`analysis.checkin.signals.alignment_rule`: the starter asks it, see
+:func:`analysis.checkin.alignment.alignment_rule`: the starter asks it, see
 :mod:`analysis.checkin.starter.candidates`.)"""
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from analysis.checkin.signals import TOLERANCE_PERIODS
+from analysis.checkin.alignment import TOLERANCE_PERIODS
 from analysis.checkin.starter.choose import Choice, Runs
 from analysis.checkin.starter.facts import TopicFacts
 from analysis.checkin.starter.survey import MAX_DECODED, Survey

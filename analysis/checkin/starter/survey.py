@@ -14,7 +14,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from analysis.checkin.signals import is_latched
+from analysis.checkin.alignment import is_latched
 from analysis.checkin.starter.candidates import TopicCandidates, candidates
 from analysis.checkin.starter.facts import TopicFacts
 from analysis.errors import CheckinError
