@@ -386,7 +386,12 @@ def test_file_size_limit_keeps_previous_outputs(world: World, stage: str, limit:
         assert faultkit.incomplete_files(after) == []
         return
     lines = out.stderr.strip().splitlines()
-    assert out.rc == 2 and lines and lines[-1].startswith(f"checkin {STAGE_ARGV[stage](world)[0]}: error: "), out.stderr
+    command = STAGE_ARGV[stage](world)[0]
+    if out.rc == 1:  # only a report whose .tex was written but whose PDF did not compile: done, but failing
+        assert command == "report" and lines and lines[-1].startswith("checkin report: ") \
+            and "PDF compile failed" in lines[-1], out.stderr
+    else:
+        assert out.rc == 2 and lines and lines[-1].startswith(f"checkin {command}: error: "), out.stderr
     assert "Traceback" not in out.stderr
     changed = sorted(k for k in before.keys() | after.keys() if before.get(k) != after.get(k))
     allowed = {k for k in changed if k.endswith(("report.log", "report.failed.tex"))}  # kept on purpose
@@ -520,7 +525,7 @@ def test_a_compile_that_cannot_write_its_pdf_says_why(world: World) -> None:
     assert len(old["report.pdf"]) > 200_000 > max(p.stat().st_size for p in rep_dir.glob("fig*.pdf"))
     out = faultkit.run(["report", str(world.checkin)], cwd=world.root, preexec_fn=_fsize_limit(200_000))
     line = out.stderr.strip().splitlines()[-1]
-    assert out.rc == 2 and "PDF compile failed" in line, out.stderr
+    assert out.rc == 1 and "PDF compile failed" in line, out.stderr  # done, but failing (as the nightly)
     assert "File too large" in line or "killed by SIGXFSZ" in line, line
     assert {n: (rep_dir / n).read_bytes() for n in old} == old
 
