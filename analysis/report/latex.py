@@ -39,13 +39,12 @@ from analysis.fsutil import atomic_write_bytes, atomic_write_text, confined, fil
 from analysis.inference import Interval
 from analysis.plots.distribution import draw as draw_distribution
 from analysis.plots.overlay import save
-from analysis.plots.text import short_name
+from analysis.plots.text import bounded, short_name
 from analysis.provenance import stamp
 from analysis.report import history_view
 from analysis.report.claims import evaluate
 from analysis.report.render import (
     TexSafe,
-    bounded,
     number_form,
     render,
     tex_change,
@@ -386,7 +385,8 @@ def _label(name: str) -> TexSafe:
     return TexSafe("fig:" + re.sub(r"[^A-Za-z0-9-]", "-", name))
 
 
-def build_context(checkin: Checkin, verdicts: Sequence[Verdict], recorded: bool, placed: Placed) -> dict[str, Any]:
+def build_context(checkin: Checkin, verdicts: Sequence[Verdict], recorded: bool, placed: Placed, *,
+                  project: Path | None = None) -> dict[str, Any]:
     """Everything ``report.tex.j2`` prints, as plain data."""
     m = checkin.manifest
     names = Names()
@@ -425,7 +425,7 @@ def build_context(checkin: Checkin, verdicts: Sequence[Verdict], recorded: bool,
         "logs": [{**x.to_dict(), "variant": names(x.variant)} for x in m.logs], "template": m.template.to_dict(),
         "figure_hashes": [f.to_dict() for f in m.figures],
         "checkin_tool_version": m.tool_version, "checkin_git_commit": m.git_commit,
-        "report": stamp(), "schema_version": m.schema_version,
+        "report": stamp(checkin.commit(project)), "schema_version": m.schema_version,
     }
     context["names"] = names.listing()  # last: every name above has been printed
     return context
@@ -579,7 +579,7 @@ def _clear_abandoned_compiles(out_dir: Path) -> None:
                 _clear_stale_compiles(sibling)
 
 
-def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
+def write_report(checkin_dir: Path, *, pdf: bool = True, project: Path | None = None) -> ReportResult:
     """Write ``report.tex`` (and compile ``report.pdf``) for a check-in.
 
     Uses ``verdicts.json`` when the claims were adjudicated, else adjudicates in memory
@@ -589,6 +589,8 @@ def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
     Args:
         checkin_dir: the folder holding the check-in's manifest.json.
         pdf: compile the PDF (when latexmk is installed).
+        project: the project root, whose git commit the report's provenance names (default:
+            the commit the check-in recorded).
 
     Returns:
         :class:`ReportResult`: the .tex, the PDF (None when skipped) and why it was skipped.
@@ -631,7 +633,7 @@ def write_report(checkin_dir: Path, *, pdf: bool = True) -> ReportResult:
             (dest,) = save(draw_distribution(spec), out_dir, name, ("pdf",))
             placed.distributions[verdict.claim_id] = dest.name
             assets.append(dest)
-        context = build_context(checkin, verdicts, recorded, placed)
+        context = build_context(checkin, verdicts, recorded, placed, project=project)
         context["claims_error"] = claims_error
         context["history"] = history_view.tex_context(checkin)  # page 1: report_history.tex.j2 (issue 14)
         tex = render(tex_environment(), "report.tex.j2", **context)
