@@ -196,10 +196,14 @@ def test_page_one_holds_every_verdict_and_the_headline_table(checkin_25hz):
     header = "".join(raw.split())  # in content order a header cell's wrapped lines follow each other
     for metric in summary:
         assert metric in header, metric
-    table = next(i for i, line in enumerate(lines) if line.split()[:1] == ["variant"])  # the headline table
+    # the headline table ("variant, 5 runs each" when every variant flew as many)
+    table = next(i for i, line in enumerate(lines) if line.split()[:1] in (["variant"], ["variant,"]))
     for variant in records["variant"].unique():
+        # a long name is broken after an underscore: its values are on its first line
         row = next(i for i, line in enumerate(lines) if i > table and line.split()
-                   and line.split()[0].rstrip("†") == variant)
+                   and (line.split()[0].rstrip("†") == variant
+                        or (line.split()[0].endswith("_") and i + 1 < len(lines) and lines[i + 1].split()
+                            and line.split()[0] + lines[i + 1].split()[0] == variant)))
         shown = lines[row].split()[1:]
         for metric in ("pe_p99", "pe_median", "reach_p99", "coverage"):
             values = means.xs(metric, level="metric")
