@@ -67,6 +67,8 @@ def main() -> None:
         files = []
         if args.real.is_dir():
             files.append(most_channels(args.real))
+        else:
+            print(f"(no real recordings at {args.real}: place them with python scripts/real_recordings.py place --mirror DIR)")
         files.append(write_many_channels(Path(tmp) / "many59k.mcap", 59000))
         print("| file | channels | info, s | mcap reference, s | info / reference |")
         print("|---|---:|---:|---:|---:|")

@@ -21,6 +21,9 @@ SHARED_TESTDATA = Path(os.environ.get("BREVE_SHARED_TESTDATA", REPO.parent / "sh
 ROSBAG2 = SHARED_TESTDATA / "ros2-rosbag2"
 #: Recordings made by other projects (evo, PlotJuggler, robot_localization, ...), see its README.md
 REAL_RECORDINGS = SHARED_TESTDATA / "real-recordings"
+#: why the tests that read them skip: how to place them (tests/data/real_recordings.toml names each one)
+REAL_RECORDINGS_MISSING = (f"shared test data (real recordings of other projects) not found at {REAL_RECORDINGS}: "
+                           "place them with python scripts/real_recordings.py place --mirror DIR")
 
 
 @pytest.fixture(scope="session")
@@ -33,7 +36,7 @@ def rosbag2_dir() -> Path:
 @pytest.fixture(scope="session")
 def real_recordings() -> Path:
     if not REAL_RECORDINGS.is_dir():
-        pytest.skip(f"shared test data (real recordings of other projects) not found at {REAL_RECORDINGS}")
+        pytest.skip(REAL_RECORDINGS_MISSING)
     return REAL_RECORDINGS
 
 

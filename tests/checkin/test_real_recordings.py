@@ -2,7 +2,8 @@
 (evo, PlotJuggler, robot_localization, InOrbit's samples, Foxglove's tutorials; ROS 2 CDR from
 rosbag2 and from ROS 1 / SQLite bags converted with rosbags, and JSON), kept in the shared test
 data (``real-recordings/``, its README names each file's source, commit and licence), as a new
-user would bring them.
+user would bring them. ``python scripts/real_recordings.py place --mirror DIR`` rebuilds that
+folder from tests/data/real_recordings.toml (repository, commit, path, conversion, sha256).
 
 For each: ``info`` exits 0 with no damage and exactly the gaps reviewed by eye (README); every
 decoded value equals the reference decoders' (mcap-ros2-support, json); ``init`` writes the
@@ -16,9 +17,11 @@ metrics of the clock topic's signals equal numpy on the reference decode.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 import re
+import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +32,7 @@ from mcap.reader import make_reader
 from analysis.cli import EXIT_OK
 from analysis.cli import main as cli_main
 from analysis.schema.template import load_template
-from tests.conftest import REAL_RECORDINGS, REPO
+from tests.conftest import REAL_RECORDINGS, REAL_RECORDINGS_MISSING, REPO
 
 EXPECTED_STARTERS = REPO / "tests" / "data" / "real_starters"
 #: file -> {topic: gaps} as reviewed (README.md beside the recordings says what each gap is)
@@ -63,8 +66,7 @@ TIME_LEAVES = {"stamp", "timestamp", "time", "sec", "nanosec", "secs", "nsecs", 
 #: messages per channel compared with the reference decoders
 COMPARED = 300
 
-needs_data = pytest.mark.skipif(not REAL_RECORDINGS.is_dir(),
-                                reason=f"shared test data (real recordings) not found at {REAL_RECORDINGS}")
+needs_data = pytest.mark.skipif(not REAL_RECORDINGS.is_dir(), reason=REAL_RECORDINGS_MISSING)
 
 
 def _flat(value: Any, prefix: str, out: dict[str, Any]) -> None:
@@ -295,11 +297,24 @@ def _clock_metrics_equal_numpy(path: Path, template, records: list[dict]) -> Non
     assert checked >= len(on_clock)
 
 
+def test_the_manifest_names_every_recording_reviewed() -> None:
+    """tests/data/real_recordings.toml (which scripts/real_recordings.py places) lists exactly
+    the recordings reviewed here, each with a source commit, licence and sha256."""
+    data = tomllib.loads((REPO / "tests" / "data" / "real_recordings.toml").read_text())
+    assert sorted(data["files"]) == sorted(GAPS)
+    for f in data["files"].values():
+        assert re.fullmatch(r"[0-9a-f]{64}", f["sha256"]) and f.get("convert") in (None, "rosbags"), f
+        assert re.fullmatch(r"[0-9a-f]{40}", data["repos"][f["repo"]]["commit"]) and data["repos"][f["repo"]]["licence"]
+
+
 @needs_data
 def test_every_recording_is_listed_with_its_source() -> None:
     readme = (REAL_RECORDINGS / "README.md").read_text()
     files = sorted(str(p.relative_to(REAL_RECORDINGS)) for p in REAL_RECORDINGS.glob("*/*.mcap"))
     assert files == sorted(GAPS) and len(files) >= 8 and len({f.split("/")[0] for f in files}) >= 4
+    manifest = tomllib.loads((REPO / "tests" / "data" / "real_recordings.toml").read_text())["files"]
     for f in files:
         assert f"`{f}`" in readme
+        digest = hashlib.sha256((REAL_RECORDINGS / f).read_bytes()).hexdigest()
+        assert digest == manifest[f]["sha256"], f"{f} is not the manifest's: python scripts/real_recordings.py check"
     assert sorted(p.name for p in EXPECTED_STARTERS.glob("*.yaml")) == sorted(_starter_name(f) for f in files)

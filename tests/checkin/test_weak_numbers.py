@@ -307,10 +307,10 @@ def test_the_alignment_rule() -> None:
 
 
 @pytest.fixture(scope="module")
-def turtlebot(rosbag2_dir: Path) -> Path:
-    path = rosbag2_dir.parent / "real-recordings" / "evo" / "nav2_turtlebot.mcap"
+def turtlebot(real_recordings: Path) -> Path:
+    path = real_recordings / "evo" / "nav2_turtlebot.mcap"
     if not path.is_file():
-        pytest.skip(f"{path} not found")
+        pytest.skip(f"{path} not found: place it with python scripts/real_recordings.py place --mirror DIR")
     return path
 
 
