@@ -44,20 +44,27 @@ class Recording:
     notes: str
 
 
-def load(manifest: Path = MANIFEST) -> tuple[str, list[Recording]]:
-    """The rosbags version the hashes are of, and the recordings."""
+@dataclass(frozen=True)
+class Rosbags:
+    version: str  # the hashes are of this version's output
+    args: list[str]  # after --src <source> --dst <stem>
+
+
+def load(manifest: Path = MANIFEST) -> tuple[Rosbags, list[Recording]]:
+    """How the bags are converted, and the recordings."""
     data = tomllib.loads(manifest.read_text())
     repos = data["repos"]
-    return data["rosbags"], [Recording(name, f["repo"], repos[f["repo"]]["commit"], f["path"], repos[f["repo"]]["licence"],
+    return Rosbags(data["rosbags"], list(data["rosbags_args"])), [Recording(name, f["repo"], repos[f["repo"]]["commit"], f["path"], repos[f["repo"]]["licence"],
                                        f.get("convert"), f["sha256"], f.get("notes", ""))
                              for name, f in sorted(data["files"].items())]
 
 
-def conversion(rec: Recording, version: str) -> str:
+def conversion(rec: Recording, rosbags: Rosbags) -> str:
     src, stem = Path(rec.path).name, Path(rec.name).stem
     if rec.convert is None:
         return "none (copied as it is)"
-    return f"`python -m rosbags.convert --src {src} --dst {stem} --dst-storage mcap` (rosbags {version}), then `{stem}/{stem}.mcap`"
+    return (f"`python -m rosbags.convert --src {src} --dst {stem} {' '.join(rosbags.args)}` (rosbags {rosbags.version}), "
+            f"then `{stem}/{stem}.mcap`")
 
 
 def _git(git_dir: Path, *args: str) -> bytes:
@@ -109,15 +116,15 @@ def _needs_rosbags(version: str) -> None:
                               f"header names the version): pip install rosbags=={version} in a venv and run this script with it")
 
 
-def build(rec: Recording, mirror: Path, work: Path) -> Path:
+def build(rec: Recording, rosbags: Rosbags, mirror: Path, work: Path) -> Path:
     """The recording, taken out of the mirror and converted, in ``work``; its sha256 checked."""
     work.mkdir(parents=True)
     src = extract(git_dir(mirror, rec.repo), rec, work / "src")
     out = src
     if rec.convert == "rosbags":
         stem = Path(rec.name).stem
-        done = subprocess.run([sys.executable, "-m", "rosbags.convert", "--src", str(src), "--dst", stem,
-                               "--dst-storage", "mcap"], cwd=work, capture_output=True, text=True)
+        done = subprocess.run([sys.executable, "-m", "rosbags.convert", "--src", str(src), "--dst", stem, *rosbags.args],
+                              cwd=work, capture_output=True, text=True)
         out = work / stem / f"{stem}.mcap"
         if done.returncode or not out.is_file():
             raise RecordingsError(f"{rec.name}: rosbags.convert failed: {(done.stderr or done.stdout).strip()[-500:]}")
@@ -129,7 +136,7 @@ def build(rec: Recording, mirror: Path, work: Path) -> Path:
     return out
 
 
-def readme(version: str, recs: list[Recording]) -> str:
+def readme(rosbags: Rosbags, recs: list[Recording]) -> str:
     lines = ["# Recordings of other projects", "",
              "Placed by breve-checkin's `python scripts/real_recordings.py place --mirror DIR` from the manifest",
              "`tests/data/real_recordings.toml` (`check` verifies their sha256 against it); read by",
@@ -138,24 +145,24 @@ def readme(version: str, recs: list[Recording]) -> str:
     for r in recs:
         lines += [f"## `{r.name}`", "",
                   f"- source: https://github.com/{r.repo}, commit `{r.commit}`, `{r.path}`",
-                  f"- licence: {r.licence}", f"- conversion: {conversion(r, version)}",
+                  f"- licence: {r.licence}", f"- conversion: {conversion(r, rosbags)}",
                   f"- sha256: `{r.sha256}`", f"- in it: {r.notes}", ""]
     return "\n".join(lines)
 
 
 def place(mirror: Path, dest: Path) -> None:
-    version, recs = load()
+    rosbags, recs = load()
     if any(r.convert == "rosbags" for r in recs):
-        _needs_rosbags(version)
+        _needs_rosbags(rosbags.version)
     dest.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=dest.parent, prefix=".real-recordings.") as tmp:
         staged = Path(tmp) / "real-recordings"
         for i, rec in enumerate(recs):
-            out = build(rec, mirror, Path(tmp) / f"work{i}")
+            out = build(rec, rosbags, mirror, Path(tmp) / f"work{i}")
             (staged / rec.name).parent.mkdir(parents=True, exist_ok=True)
             shutil.move(out, staged / rec.name)
             print(f"{rec.name}: {rec.sha256[:16]} ok")
-        (staged / "README.md").write_text(readme(version, recs))
+        (staged / "README.md").write_text(readme(rosbags, recs))
         (staged / "SHA256SUMS").write_text("".join(f"{r.sha256}  {r.name}\n" for r in recs))
         old = Path(tmp) / "old"
         if dest.exists():
