@@ -154,6 +154,8 @@ def place(mirror: Path, dest: Path) -> None:
     rosbags, recs = load()
     if any(r.convert == "rosbags" for r in recs):
         _needs_rosbags(rosbags.version)
+    for repo in sorted({r.repo for r in recs}):
+        git_dir(mirror, repo)  # every mirror there before anything is written
     dest.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=dest.parent, prefix=".real-recordings.") as tmp:
         staged = Path(tmp) / "real-recordings"
