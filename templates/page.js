@@ -81,6 +81,22 @@
       });
     };
   }
+  // a log axis's grid: a line at each decade only, the minor ticks (2 .. 9 x 10^k) kept as
+  // ticks; every split when the view spans under two decades (where every tick is labelled,
+  // as ticks(true) does). uPlot's default draws a grid line at every minor split, which on a
+  // range of several decades reads as grey bands (matplotlib, the PDF: a grid on the majors only)
+  function decade(v) { return v != null && v > 0 && Math.abs(Math.log10(v) - Math.round(Math.log10(v))) < 1e-6; }
+  function logGrid(u, splits) {
+    const live = splits.filter(function (v) { return v != null && v > 0; });
+    const span = live.length ? Math.max.apply(null, live) / Math.min.apply(null, live) : 1;
+    return span < 100 ? splits : splits.map(function (v) { return decade(v) ? v : null; });
+  }
+  // an axis of a plot: its label, tick labels and (on a log scale) the decades' grid
+  function axis(label, log, extra) {
+    const a = { label: label, labelSize: 22, values: ticks(log) };
+    if (log) a.grid = { filter: logGrid };
+    return Object.assign(a, extra || {});
+  }
   // every overlay frame is as wide as the main column: measured once (reading a width per plot
   // after inserting the one before forces a layout of the whole page each time)
   let frameWidth = null;
@@ -232,8 +248,7 @@
       width: width(frame), height: 340, legend: { show: false },
       cursor: { drag: { x: true, y: false, setScale: true }, points: { show: false } },
       scales: { x: { time: false }, y: log ? { distr: 3 } : {} },
-      axes: [{ label: fig.xlabel, labelSize: 22, values: ticks(false) },
-             { label: fig.ylabel, labelSize: 22, size: 64, values: ticks(log) }],
+      axes: [axis(fig.xlabel, false), axis(fig.ylabel, log, { size: 64 })],
       series: series, bands: bands,
       plugins: [wheelPan(function () { return full; })],
       hooks: {
@@ -365,8 +380,7 @@
       width: distWidth(target), height: 260, legend: { show: false },
       cursor: { drag: { x: true, y: false }, points: { show: false } },
       scales: { x: log ? { time: false, distr: 3 } : { time: false }, y: { range: [-0.02, 1.02] } },
-      axes: [{ label: p.xlabel, labelSize: 22, values: ticks(log) },
-             { label: "fraction of samples", labelSize: 22, size: 50, values: ticks(false) }],
+      axes: [axis(p.xlabel, log), axis("fraction of samples", false, { size: 50 })],
       series: series, bands: bands,
       hooks: { drawClear: [drawRefs(hlines, "y"), drawRefs(vlines, "x")], draw: [drawPoints] },
     }, data, target);

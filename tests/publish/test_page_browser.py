@@ -7,6 +7,7 @@ seeds, the table sorts. The hostile page shows every name literally and runs non
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -64,6 +65,22 @@ def test_demo_page_draws_every_plot_without_a_console_error(demo_page: Any, demo
     screenshot(demo_page, "page-demo", tmp_path)
     demo_page.execute_script("document.getElementById('figure-s_min_J').scrollIntoView()")
     screenshot(demo_page, "page-demo-s_min_J", tmp_path, height=900)
+
+
+def test_a_log_axis_draws_its_grid_at_the_decades_only(demo_page: Any) -> None:
+    """The minor ticks of a log axis (2 .. 9 x 10^k) are ticks, not grid lines: over several
+    decades a line at each reads as grey bands (the PDF: matplotlib's grid on the majors)."""
+    axes = demo_page.execute_script("""
+        return window.checkinPage.plots.filter(p => p.u.scales.y.distr === 3).map(p => {
+          const a = p.u.axes[1], splits = a._splits.filter(v => v != null);
+          return {name: p.name, splits: splits, grid: a.grid.filter(p.u, a._splits, 1, a._space, a._incr).filter(v => v != null)};
+        });""")
+    assert {a["name"] for a in axes} >= {"s_min_J", "s_min_G"}
+    for a in axes:
+        decades = [v for v in a["splits"] if abs(math.log10(v) - round(math.log10(v))) < 1e-6]
+        assert max(a["splits"]) / min(a["splits"]) >= 100, a["name"]   # several decades: the case that banded
+        assert len(a["splits"]) > 2 * len(decades), a["name"]          # the minor ticks are there ...
+        assert a["grid"] == decades, a["name"]                           # ... but the grid is the decades'
 
 
 def test_a_legend_click_hides_a_variant(demo_page: Any) -> None:
