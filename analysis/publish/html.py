@@ -1,11 +1,17 @@
-"""HTML for the publish stage: text that always shows literally, JSON that cannot end a script,
+r"""HTML for the publish stage: text that always shows literally, JSON that cannot end a script,
 the inlined assets and the Content-Security-Policy that lets only them run.
 
 Every string from a log or a template reaches the page through :func:`visible` (jinja2's
 ``finalize``, then HTML autoescaping) or inside the page's JSON (:func:`script_json`, read by
-the page's script and put into the DOM as text, never as markup). Control characters, which
-HTML forbids in text, show as their Unicode control pictures (U+0001 as ``␁``) or as
-``[U+XXXX]``, so a name is shown as it is and the page stays valid HTML.
+the page's script and put into the DOM as text, never as markup). A character that does not
+show as itself (a control character, which HTML forbids in text; a format character such as a
+bidirectional override, which would reorder what is around it) shows as its escape the way
+Python writes it: U+0001 as ``\x01``, a tab as ``\t``, U+0085 as ``\u0085``, U+202E as
+``\u202e``; a byte of a file name that is not UTF-8 as ``\xNN``, as
+:func:`analysis.fsutil.fs_text` writes it; and a backslash as ``\\``, so a name holding the
+four characters ``\x01`` never reads as one holding U+0001. Plain ASCII, so every font shows
+it (the Unicode control pictures, ``␁``, are boxes in most fonts), never interpreted, and the
+page stays valid HTML.
 
 The page carries a ``Content-Security-Policy`` naming the sha256 of each inline script and
 style: nothing else runs (no inline event handler, no injected ``<script>``, no network).
@@ -26,6 +32,7 @@ from jinja2.sandbox import SandboxedEnvironment
 from markupsafe import Markup
 
 from analysis.errors import CheckinError
+from analysis.fsutil import fs_text
 from analysis.resources import REPORT_TEMPLATES
 
 #: The jinja2 templates and the vendored JavaScript (``templates/vendor/``).
@@ -38,6 +45,12 @@ PAGE_CSS = "page.css"
 
 #: Whitespace that prose may keep (HTML shows it as a space).
 _PROSE_WS = {"\t", "\n", "\r"}
+#: Characters with a short escape (Python's).
+_SHORT = {"\\": "\\\\", "\t": "\\t", "\n": "\\n", "\r": "\\r"}
+#: Unicode categories that do not show as themselves: controls, format characters (bidi
+#: overrides, zero-width joiners), lone surrogates, private use, unassigned, line and paragraph
+#: separators.
+_HIDDEN = {"Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"}
 
 
 class PublishError(CheckinError):
@@ -45,23 +58,26 @@ class PublishError(CheckinError):
 
 
 def _char(ch: str, prose: bool) -> str:
-    code = ord(ch)
     if prose and ch in _PROSE_WS:
         return ch
-    if code < 0x20:
-        return chr(0x2400 + code)          # ␀ .. ␟
-    if code == 0x7F:
-        return "\u2421"                    # ␡
-    if unicodedata.category(ch) in ("Cc", "Cs", "Co", "Cn") or (code & 0xFFFE) == 0xFFFE or 0xFDD0 <= code <= 0xFDEF:
-        return f"[U+{code:04X}]"           # C1 controls, lone surrogates, private use, noncharacters
+    if ch in _SHORT:
+        return _SHORT[ch]
+    code = ord(ch)
+    if code < 0x20 or code == 0x7F:
+        return f"\\x{code:02x}"
+    if 0xD800 <= code <= 0xDFFF:
+        return fs_text(ch)                 # a byte of a file name that is not UTF-8: \xNN
+    if unicodedata.category(ch) in _HIDDEN or (code & 0xFFFE) == 0xFFFE or 0xFDD0 <= code <= 0xFDEF:
+        return f"\\u{code:04x}" if code <= 0xFFFF else f"\\U{code:08x}"
     return ch
 
 
 def visible(text: object, *, prose: bool = False) -> str:
-    """``text`` as a string every character of which HTML shows (see the module docstring);
-    ``prose`` keeps tabs and line breaks (descriptions, reasons)."""
+    """``text`` as a string every character of which shows as itself, each other one as its
+    escape (see the module docstring); ``prose`` keeps tabs and line breaks (descriptions,
+    reasons)."""
     s = str(text)
-    if s.isprintable():
+    if s.isprintable() and "\\" not in s:
         return s
     return "".join(_char(ch, prose) for ch in s)
 
@@ -79,7 +95,7 @@ def _prose(value: Any) -> Markup:
 
 def environment() -> SandboxedEnvironment:
     """The sandboxed, autoescaping environment of the page templates (undefined names fail).
-    Every printed string is :func:`visible` (a name: every control character as its picture);
+    Every printed string is :func:`visible` (every character that does not show as itself as its escape, ``\\x01``);
     ``|prose`` keeps a description's tabs and line breaks."""
     env = SandboxedEnvironment(loader=jinja2.FileSystemLoader(str(TEMPLATES_DIR)), autoescape=True,
                                undefined=jinja2.StrictUndefined, finalize=_finalize, trim_blocks=True,

@@ -5,7 +5,7 @@ Each claim is a test case of one suite (the check-in's experiment): a REJECT is 
 skipped with its reason, an ACCEPT passes. The file follows both the Jenkins xUnit plugin's
 JUnit schema and the stricter Apache Ant one (a ``testsuites`` root, every required attribute,
 ``properties`` first and ``system-out`` / ``system-err`` last); tests/publish validates it
-against both. Characters XML cannot hold (most control characters) show as their pictures.
+against both. Characters XML cannot hold (most control characters) show as their escapes (``\\x01``, :func:`analysis.publish.html.visible`).
 """
 from __future__ import annotations
 

@@ -34,7 +34,7 @@ VERDICT_MARK = {"REJECT": "❌ REJECT", "INCONCLUSIVE": "⚠️ INCONCLUSIVE", "
 
 def md(text: object, limit: int | None = None) -> str:
     """``text`` as Markdown that prints literally in a table cell: HTML escaped, Markdown's
-    punctuation backslash-escaped, control characters as their pictures, line breaks as spaces."""
+    punctuation backslash-escaped, control characters as their escapes (``\\x01``), line breaks as spaces."""
     s = visible(str(text).replace("\r", " ").replace("\n", " ").replace("\t", " "))
     if limit is not None and len(s) > limit:
         tail = max(1, limit // 4)

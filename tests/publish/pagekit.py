@@ -26,10 +26,14 @@ HOSTILE_NAMES = [
     XSS,
     "</script><script>window.__xss=2</script>",
     "a & b \"quoted\" 'single' <b>bold</b> --> <!-- c",
-    "ctl\x01\x07\x1b[31m tab\tline\nbreak end",  # (U+2028 would fold in the claims YAML)
+    "ctl\x01\x07\x1b[31m tab\tline\nbreak \\x01 end",  # a literal backslash too (U+2028 would fold in the claims YAML)
     "L" + "ong-name-" * 555 + "end!",  # 5,000 characters
 ]
 HOSTILE_TITLE = "Night <script>window.__xss=3</script> & \"title\" \x02"
+#: How the page shows the control-character name and the title (hand-written: every control
+#: character as its ASCII escape, the name's own backslash doubled; never a box, never run)
+SHOWN_CONTROL_NAME = r"ctl\x01\x07\x1b[31m tab\tline\nbreak \\x01 end"
+SHOWN_TITLE = r'Night <script>window.__xss=3</script> & "title" \x02'
 
 
 @dataclass(frozen=True)

@@ -80,7 +80,7 @@ def test_hostile_names_make_valid_junit(hostile_checkin: Path, schemas: list[xml
     checkin = load_checkin(hostile_checkin)
     failures = [c.find("failure") for c in _cases(out.read_bytes()).values()]
     texts = "\n".join(f.text or "" for f in failures if f is not None)
-    for name in HOSTILE_NAMES:  # XML keeps tabs and line breaks; other control characters show as pictures
+    for name in HOSTILE_NAMES:  # XML keeps tabs and line breaks; other control characters show as escapes
         assert visible(name, prose=True) in texts, name[:40]
     assert len(failures) == len(checkin.verdicts or ())
 

@@ -7,6 +7,7 @@ import base64
 import hashlib
 import html
 import json
+import os
 import re
 import shutil
 from pathlib import Path
@@ -14,12 +15,13 @@ from pathlib import Path
 import html5lib
 import numpy as np
 import pytest
-from pagekit import HOSTILE_NAMES, DemoWorld, page_data
+from pagekit import HOSTILE_NAMES, SHOWN_CONTROL_NAME, DemoWorld, page_data
 
 from analysis import cli, open_log
 from analysis.contract.folder import load_checkin
 from analysis.contract.records import ContractError
 from analysis.contract.traces import FigureTraces, load_traces
+from analysis.fsutil import fs_text
 from analysis.publish.html import PublishError, csp_hash, script_json, visible
 from analysis.publish.page import PAGE, build_context, default_links, write_page
 from analysis.schema.template import load_template
@@ -169,14 +171,21 @@ def test_figure_traces_round_trip(demo_world: DemoWorld) -> None:
 def test_script_json_cannot_end_its_script() -> None:
     text = str(script_json({"a": "</script><!-- \u2028 & >", "b\x01": ["x\x00"]}))
     assert "<" not in text and ">" not in text and "&" not in text and "\u2028" not in text
-    assert json.loads(text) == {"a": "</script><!-- \u2028 & >", "b\u2401": ["x\u2400"]}
+    assert json.loads(text) == {"a": "</script><!-- \\u2028 & >", "b\\x01": ["x\\x00"]}
 
 
 def test_visible_shows_every_character() -> None:
-    assert visible("a\x01\x1f\x7f\u0085\ud800\ufffe b") == "a\u2401\u241f\u2421[U+0085][U+D800][U+FFFE] b"
-    assert visible("line\nbreak\ttab") == "line\u240abreak\u2409tab"
+    """Every character that does not show as itself, as its ASCII escape (Python's way of writing
+    it); a backslash doubled, so no name reads as another's escape."""
+    assert visible("a\x01\x1f\x7f\u0085\ud800\udcff\ufffe b") == r"a\x01\x1f\x7f\u0085\ud800\xff\ufffe b"
+    assert visible("line\nbreak\ttab\r") == r"line\nbreak\ttab\r"
     assert visible("line\nbreak", prose=True) == "line\nbreak"
-    assert visible("µ Δv 漢字 \U0001F600") == "µ Δv 漢字 \U0001F600"
+    assert visible("µ Δv 漢字 \U0001F600 a\u00a0b") == "µ Δv 漢字 \U0001F600 a\u00a0b"
+    assert visible("abc\u202edef \u200b \U000e0001") == r"abc\u202edef \u200b \U000e0001"  # bidi override, zero width
+    # U+0001 and the four characters \x01 never look alike; a byte of a non-UTF-8 file name reads as fs_text writes it
+    assert visible("a\x01") == r"a\x01" and visible(r"a\x01") == r"a\\x01"
+    assert visible(os.fsdecode(b"low\xffonset")) == fs_text(os.fsdecode(b"low\xffonset")) == r"low\xffonset"
+    assert all(visible(chr(c)).isascii() for c in [*range(0x20), 0x7F, *range(0x80, 0xA0)])
 
 
 def test_the_hostile_names_are_in_the_page_as_text(hostile_checkin: Path) -> None:
@@ -185,7 +194,10 @@ def test_the_hostile_names_are_in_the_page_as_text(hostile_checkin: Path) -> Non
     assert "&lt;img src=x onerror=&#34;window.__xss=1;alert(1)&#34;&gt;" in text
     names = {b["variant"] for f in page_data(hostile_checkin / PAGE)["figures"] for b in f["bands"]}
     assert names == {"incumbent", *map(visible, HOSTILE_NAMES)}
-    assert max(len(n) for n in names) == 5000
+    assert SHOWN_CONTROL_NAME in names and max(len(n) for n in names) == 5000
+    # the escapes are in the HTML as text: no control character (HTML forbids them), no picture of one
+    assert html.escape(SHOWN_CONTROL_NAME, quote=False) in text
+    assert not re.search("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f\u2400-\u243f]", text)
 
 
 def test_a_missing_page_template_is_one_clear_error(demo_world: DemoWorld, tmp_path: Path, monkeypatch) -> None:

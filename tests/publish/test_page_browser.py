@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from pagekit import HOSTILE_NAMES, HOSTILE_TITLE, DemoWorld, open_page, problems, screenshot
+from pagekit import HOSTILE_NAMES, HOSTILE_TITLE, SHOWN_CONTROL_NAME, SHOWN_TITLE, DemoWorld, open_page, problems, screenshot
 
 from analysis.contract.folder import load_checkin
 from analysis.publish.html import visible
@@ -196,6 +196,14 @@ def test_hostile_names_show_literally_and_never_run(browser: Any, hostile_checki
         assert visible(name) in legend, name[:40]
         assert visible(name) in rows, name[:40]
         assert visible(name) in cards, name[:40]
+    # the control characters as the escapes a reader sees (hand-written), in every place a name lands
+    assert browser.execute_script("return document.querySelector('h1').textContent") == SHOWN_TITLE
+    assert SHOWN_CONTROL_NAME in legend and SHOWN_CONTROL_NAME in rows and SHOWN_CONTROL_NAME in cards
+    shown = browser.execute_script("return document.body.innerText")
+    assert SHOWN_CONTROL_NAME.split(" tab")[0] in shown     # ctl\x01\x07\x1b[31m
+    assert not [c for c in shown if (ord(c) < 0x20 and c not in "\n\t") or 0x2400 <= ord(c) <= 0x243F]
+    titles = browser.execute_script("return Array.from(document.querySelectorAll('#figure-s_min_J .legend .name'), e => e.title)")
+    assert any(t.startswith(SHOWN_CONTROL_NAME) for t in titles)
     assert browser.execute_script(
         "return document.querySelector('#figure-s_min_J .fig-title').textContent") == visible("s_min <img src=x "
                                                                                              "onerror=\"window.__xss=1;alert(1)\">")
