@@ -9,7 +9,7 @@ Under an output root (the template's ``outputs.root``, inside the project)::
         CLAIMS.md  claims.jsonl  .claims.lock          the day ledgers
         .checkin.lock
         <experiment>/run/
-          checkin_<AM|PM><HHMM>[-<n>]/                 one check-in (:class:`CheckinPaths`)
+          checkin_<AM|PM><HHMM>[-<n>]/                 one check-in (:class:`CheckinPaths`; its trend/: the trend as of its night)
           reports/run_<AM|PM><HHMM>[-<n>]/             its report (report.tex, report.pdf)
 
 The caches sit in the project's ``.checkin/cache/`` (``ingest/``, ``results/``, ``figures/``;
@@ -153,6 +153,12 @@ class CheckinPaths:
     def history_json(self) -> Path:
         """This night in the history (steps, since last night), written after the history append."""
         return self.folder / "history.json"
+
+    @property
+    def trend_dir(self) -> Path:
+        """The experiment's trend figure as of this night (its nights up to and including this
+        one, this check-in standing for it): ``trends.png|.pdf|.json``, drawn for the page."""
+        return self.folder / "trend"
 
     @property
     def figures_dir(self) -> Path:

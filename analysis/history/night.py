@@ -13,7 +13,7 @@ from datetime import date, timedelta
 from pathlib import Path
 
 from analysis.contract.folder import Checkin, load_checkin
-from analysis.contract.history import HistoryNote, MetricDelta, Step, history_document
+from analysis.contract.history import HistoryNote, MetricDelta, Step, history_document, load_history
 from analysis.contract.layout import output_root_of
 from analysis.contract.records import FileRef
 from analysis.fsutil import atomic_write_bytes, clear_stale_temps
@@ -101,6 +101,32 @@ def append(checkin_dir: Path, *, rule: Rule = RULE, figures: bool = False, proje
             drawn = trends.write_figures(trends.report(store, checkin.experiment, rule=rule,
                                                        project=project), root)
         return Appended(note=note, synced=synced, database=store.path, figures=drawn)
+
+
+def night_trend(checkin_dir: Path, *, rule: Rule = RULE, project: Path | None = None) -> Path | None:
+    """The experiment's trend figure as of the check-in's night, drawn into its ``trend/``
+    (:attr:`~analysis.contract.layout.CheckinPaths.trend_dir`): the nights up to and including
+    its own, it standing for its night, as ``checkin history`` draws them (every variant, the
+    summary metrics). Kept when already drawn from the same data, copied when the experiment's
+    latest figure is the same one (the nightly's own night). Returns the PNG; None when the
+    check-in was never appended to a history (no ``history.json``).
+
+    Raises:
+        HistoryError: the store cannot be opened, or no longer holds the check-in.
+        ContractError: the check-in folder cannot be read.
+    """
+    checkin = load_checkin(checkin_dir, verify_figures=False)
+    root = output_root_of(checkin.path)
+    note = load_history(checkin.path)
+    if root is None or note is None:
+        return None
+    key = folder_key(root, checkin.path)
+    with open_store(root) as (store, _):
+        if key not in {n.key for n in series.nights(store, checkin.experiment, until=note.night, pin=key)}:
+            raise HistoryError(f"{checkin.path}: not in the history at {root} (its night {note.night} "
+                               "stands for another check-in); run `checkin history` to rebuild it")
+        rep = trends.report(store, checkin.experiment, until=note.night, pin=key, rule=rule, project=project)
+        return trends.write_figures(rep, root, out=checkin.paths.trend_dir)["png"]
 
 
 def step_lines(steps: tuple[Step, ...] | list[Step]) -> list[str]:

@@ -43,11 +43,12 @@ class HistoryReport:
 
 
 def report(store: Store, experiment: str, *, metrics: Sequence[str] | None = None,
-           variants: Sequence[str] | None = None, since: str | None = None, rule: Rule = RULE,
-           project: Path | None = None) -> HistoryReport:
-    """The experiment's nights and steps (see :func:`analysis.history.series.load`); its
-    provenance names ``project``'s git commit (default: the one the newest night recorded)."""
-    hist = series.load(store, experiment, metrics=metrics, variants=variants, since=since)
+           variants: Sequence[str] | None = None, since: str | None = None, until: str | None = None,
+           pin: str | None = None, rule: Rule = RULE, project: Path | None = None) -> HistoryReport:
+    """The experiment's nights and steps (see :func:`analysis.history.series.load`: ``until``
+    the last night, ``pin`` the check-in that stands for its night); its provenance names
+    ``project``'s git commit (default: the one the newest night recorded)."""
+    hist = series.load(store, experiment, metrics=metrics, variants=variants, since=since, until=until, pin=pin)
     commit = git_commit(project) if project is not None or not hist.nights else hist.latest.git_commit
     return HistoryReport(history=hist, steps=find(store, hist, rule), database=store.path, figures={},
                          verdicts=series.verdicts(store, hist), commit=commit)
@@ -90,23 +91,38 @@ def _drawn(side: Path, key: str) -> dict[str, Path] | None:
     return None
 
 
-def write_figures(rep: HistoryReport, root: Path) -> dict[str, Path]:
-    """Draw the trend figure (PNG + PDF) and its provenance sidecar; returns the paths.
+def _copied(drawn: dict[str, Path], out: Path) -> dict[str, Path]:
+    """The figures ``drawn`` elsewhere from the same data, copied into ``out`` (not drawn again)."""
+    out.mkdir(parents=True, exist_ok=True)
+    for path in drawn.values():
+        atomic_write_bytes(out / path.name, path.read_bytes())
+    return {k: out / p.name for k, p in drawn.items()}
 
-    When the sidecar says the figures there were drawn from the same data (:func:`figure_key`)
-    and their bytes still match, they are kept as they are. Call it holding the history's lock
+
+def write_figures(rep: HistoryReport, root: Path, out: Path | None = None) -> dict[str, Path]:
+    """Draw the trend figure (PNG + PDF) and its provenance sidecar into ``out`` (default: the
+    experiment's ``<root>/history/<experiment>/``); returns the paths.
+
+    When the sidecar there (or, for another ``out``, the experiment's) says its figures were
+    drawn from the same data (:func:`figure_key`) and their bytes still match, they are kept
+    (copied) as they are. Call it holding the history's lock
     (:func:`analysis.history.store.open_store`): it clears the temp files of a killed drawing.
     """
     h = rep.history
-    out = history_figures_dir(root, h.experiment)
+    shared = history_figures_dir(root, h.experiment)
+    out = shared if out is None else out
     confined(root, out, "history figures folder")  # a symlinked history/<experiment> never takes them elsewhere
     side = out / f"{FIGURE_NAME}.json"
     key = figure_key(rep)
     kept = _drawn(side, key)
     if kept is not None:
         return kept
+    same = _drawn(shared / side.name, key) if out != shared else None
+    if same is not None:
+        return _copied(same, out)
     from analysis.plots.trend import StepMark, TrendLine, TrendRequest, panels_of, render_trends
 
+    out.mkdir(parents=True, exist_ok=True)
     for ext in ("png", "pdf", "json"):  # what a killed drawing left (callers hold the history lock)
         clear_stale_temps(out / f"{FIGURE_NAME}.{ext}")
     index = {n.night: i for i, n in enumerate(h.nights)}

@@ -13,6 +13,7 @@ are inlined: the page works offline from ``file://`` and from any static host.
 from __future__ import annotations
 
 import base64
+import json
 import math
 import os
 from collections.abc import Sequence
@@ -53,19 +54,33 @@ class Links:
     wiki_pages: tuple[Path, ...] = ()
     history_index: Path | None = None
     trend_png: Path | None = None
+    #: the last night of the trend figure's nights (the page says it when it is not the page's)
+    trend_through: str | None = None
+    #: why the page has no trend figure as of its night (it shows none then)
+    trend_problem: str | None = None
+
+
+def trend_through(png: Path) -> str | None:
+    """The last night a trend figure was drawn through (its provenance sidecar, ``trends.json``)."""
+    try:
+        inputs = json.loads(png.with_suffix(".json").read_bytes())["inputs"]
+        return str(inputs[-1]["night"])
+    except (OSError, ValueError, KeyError, IndexError, TypeError):
+        return None
 
 
 def default_links(checkin: Checkin) -> Links:
     """The links a check-in's own layout gives: its report's PDF, its experiment's history
-    index and trend figure, when they exist (the wiki pages only the placer knows)."""
+    index, and the trend figure as of its night (its ``trend/``, :func:`analysis.history.night.night_trend`),
+    when they exist (the wiki pages only the placer knows)."""
     pdf = checkin.report_dir / "report.pdf"
     root = output_root_of(checkin.path)
     history = history_figures_dir(root, checkin.experiment) if root is not None else None
     index = history / "index.html" if history is not None else None
-    trend = history / "trends.png" if history is not None else None
+    trend = checkin.paths.trend_dir / "trends.png"
     return Links(report_pdf=pdf if pdf.is_file() else None,
                  history_index=index if index is not None and index.is_file() else None,
-                 trend_png=trend if trend is not None and trend.is_file() else None)
+                 trend_png=trend if trend.is_file() else None, trend_through=trend_through(trend))
 
 
 def _href(target: Path, page_dir: Path) -> str:
@@ -264,7 +279,8 @@ def _history(note: HistoryNote | None, links: Links) -> dict[str, Any] | None:
     return {"nights": note.nights, "night": note.night, "previous": note.previous_night, "rule": note.rule,
             "steps": [_step(s) for s in note.steps], "recent": [_step(s) for s in note.recent_steps],
             "changes": [c.text() for c in note.changes], "time": note.time,
-            "trend": html.png_data_url(links.trend_png) if links.trend_png else None}
+            "trend": html.png_data_url(links.trend_png) if links.trend_png else None,
+            "trend_through": links.trend_through, "trend_problem": links.trend_problem}
 
 
 # --- the page --------------------------------------------------------------------------
