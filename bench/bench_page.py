@@ -5,8 +5,8 @@ library chosen by measurement (uPlot, the shipped one, against Plotly's basic bu
 
 Cases (each a real check-in, its page written by ``analysis.publish``):
 
-  demo        the demo campaign, 9 variants x 1 seed x 60 s at 50 Hz (bench/data/checkin/default, as
-              bench_checkin.py makes it)
+  demo        the demo campaign as the nightly flies it, 9 variants x 5 seeds x 60 s at 50 Hz
+              (bench/data/checkin/demo_9x5x60, simulated once)
   campaign    9 variants x 20 seeds x 240 s at 50 Hz (bench/data/checkin/campaign_9x20x240, 180
               logs, 1.3 GB; generated once, ~3 min): ``--campaign``
   lines       the campaign with every figure's ``seeds: lines`` (a line per run: 180 traces a
@@ -164,7 +164,7 @@ def main() -> None:
     ap.add_argument("--campaign", action="store_true", help="also 9 variants x 20 seeds x 240 s at 50 Hz")
     ap.add_argument("--lines", action="store_true", help="also the campaign with a line per run (with --campaign)")
     args = ap.parse_args()
-    cases = {"demo, 9 x 1 x 60 s": checkin("demo", logs_for("default"))}
+    cases = {"demo, 9 x 5 x 60 s": checkin("demo", logs_for("demo_9x5x60", seeds=5))}
     if args.campaign:
         logs = logs_for("campaign_9x20x240", duration=240.0, seeds=20)
         cases["campaign, 9 x 20 x 240 s"] = checkin("campaign", logs)
