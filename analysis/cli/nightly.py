@@ -24,9 +24,11 @@ claims as JUnit XML and the night as Markdown for the CI job that ran it.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import shutil
 import sys
+import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -77,6 +79,23 @@ def _writable(path: Path) -> bool:
     return False
 
 
+def _can_create_in(folder: Path) -> bool:
+    """A file can be made in ``folder``: tried, not asked (``os.access`` answers from the
+    permission bits, which say yes to root and to an immutable folder, and no to nothing an ACL
+    or a network filesystem refuses). The probe is removed at once and the folder's times put
+    back: nothing is left, not even a newer modification time."""
+    times = folder.stat()
+    try:
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".checkin-probe-")
+    except OSError:
+        return False
+    os.close(fd)
+    os.unlink(probe)
+    with contextlib.suppress(OSError):
+        os.utime(folder, ns=(times.st_atime_ns, times.st_mtime_ns))
+    return True
+
+
 def _wiki_writable(wiki: Path) -> None:
     """The wiki (or, when it is still to be seeded, the folder it goes in), its ``assets`` folder
     and the placer's lock in it can be written, and ``assets`` stays inside the wiki: placing
@@ -94,7 +113,7 @@ def _wiki_writable(wiki: Path) -> None:
         if not assets.is_dir():
             raise NightlyError(f"{assets}: a file is in the way of the wiki's assets folder")
     for folder in (wiki, assets):
-        if folder.is_dir() and not os.access(folder, os.W_OK | os.X_OK):
+        if folder.is_dir() and not _can_create_in(folder):
             raise NightlyError(f"{folder}: the wiki cannot be written (placing the evidence would fail after the "
                                "check-in): make it writable, or pass --wiki DIR")
     lock = assets / LOCK_NAME

@@ -298,6 +298,33 @@ def test_finding_a_wiki_that_cannot_be_written_is_refused_before_the_first_write
     assert _tree(night_world) == before
 
 
+def test_a_wiki_the_permission_bits_call_writable_but_that_refuses_a_file_stops_the_nightly(
+        night_world: Path, demo_logs: Path, monkeypatch, capsys) -> None:
+    """The permission bits are not the answer (root, an immutable folder, an ACL, a network
+    filesystem): ``os.access`` says yes, the first file made in the wiki fails. The precondition
+    tries to make one, so the nightly still stops before any write, and its probe leaves nothing."""
+    import errno
+    import tempfile
+
+    wiki = night_world / "wiki"
+    real_mkstemp = tempfile.mkstemp
+
+    def mkstemp(*a, **k):
+        if Path(k.get("dir") or ".").resolve() == (wiki / "assets").resolve():
+            raise OSError(errno.EPERM, os.strerror(errno.EPERM), str(k.get("dir")))
+        return real_mkstemp(*a, **k)
+
+    monkeypatch.setattr(tempfile, "mkstemp", mkstemp)
+    before = _tree(night_world)
+    assert os.access(wiki / "assets", os.W_OK | os.X_OK)
+    code = cli_main(["nightly", "--logs", str(demo_logs), "--date", "2026-12-14", "--wiki", str(wiki), "--jobs", "1",
+                     "--no-pdf"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and err == [f"checkin nightly: error: {wiki / 'assets'}: the wiki cannot be written (placing the "
+                                 "evidence would fail after the check-in): make it writable, or pass --wiki DIR"]
+    assert _tree(night_world) == before
+
+
 def test_finding_history_store_symlinked_outside_stops_the_nightly_before_any_write(night_world: Path, demo_logs: Path,
                                                                                   tmp_path: Path, capsys) -> None:
     """Finding (the history's paths): ``history.duckdb`` a symlink leaving the output root made the
