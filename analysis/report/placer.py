@@ -177,6 +177,12 @@ def place(checkin_dir: Path, *, wiki_dir: Path) -> PlaceResult:
     _inside(root, assets_dir, "assets folder")
     ref = checkin_ref(checkin, wiki)
     prov = provenance(checkin, ref)
+    # a template inside the project the wiki belongs to named relative to it (a team's wiki never
+    # carries the path of the machine that ran the nightly); a relative name stays as recorded
+    template = dict(checkin.manifest.template.to_dict())
+    if Path(str(template["path"])).is_absolute():
+        template["path"] = display_path(Path(str(template["path"])), wiki.parent)
+    prov["template"] = template
     prov_block = {**prov, "checkin_quoted": urllib.parse.quote(ref, safe="/._-+")}
     verdicts = _verdicts(checkin)
     result = PlaceResult()

@@ -40,6 +40,29 @@ def _tree(root: Path) -> dict[str, str]:
             for p in sorted(root.rglob("*")) if p.is_file() and p.name != ".lock"}
 
 
+def test_the_placed_provenance_names_the_template_inside_the_project_relative_to_it(checkin_dir: Path,
+                                                                                   tmp_path: Path) -> None:
+    """A team's wiki is committed with their project: its provenance names a template inside the
+    project relative to it (the committed demo wiki named /work/wt/<worktree>/... of the machine
+    that ran the nightly), one outside it by its absolute path."""
+    import shutil
+
+    adjudicate(checkin_dir)
+    for i, (inside, named) in enumerate(((True, "templates/t.yaml"), (False, str(tmp_path / "elsewhere" / "t.yaml")))):
+        project = tmp_path / f"project{i}"
+        template = project / "templates" / "t.yaml" if inside else tmp_path / "elsewhere" / "t.yaml"
+        moved = project / "runs" / "c"
+        shutil.copytree(checkin_dir, moved)
+        manifest = json.loads((moved / "manifest.json").read_text())
+        manifest["template"]["path"] = str(template)
+        (moved / "manifest.json").write_text(json.dumps(manifest))
+        wiki = _wiki(project)
+        place(moved, wiki_dir=wiki)
+        side = json.loads((wiki / "assets" / "demo--tracking_overlay.png.json").read_text())
+        assert side["template"]["path"] == named
+        assert f"template `{named}` sha256" in (wiki / "concepts" / "onset.md").read_text()
+
+
 def test_place_fills_block_and_is_byte_identical_second_time(checkin_dir: Path, tmp_path: Path) -> None:
     adjudicate(checkin_dir)
     wiki = _wiki(tmp_path)
