@@ -95,16 +95,19 @@ def improvement(ctx: Context, claimed: Improve) -> ImprovementResult:
 
 
 def gate(ctx: Context, claimed: Gate) -> GateResult:
-    """One gate on every in-regime run of the candidate the claim's numbers rest on
-    (:meth:`.Context.used`): the worst run decides.
+    """One gate on every ``ok`` in-regime run of the candidate with a usable value of the
+    gate's metric (its own Headline: not damaged, a value, coverage): the worst run decides.
+    Not only :meth:`.Context.used`: a run whose value of another metric is weak still has a
+    measured value of this one, and a bound broken there is a REJECT (leaving the run out would
+    turn it into an INCONCLUSIVE that never names the broken bound).
 
     Raises:
         ClaimsError: an unknown operator.
     """
     if claimed.op not in OPS:
         raise ClaimsError(f"claim '{ctx.spec.id}': gate {claimed.metric}: operator '{claimed.op}' is not one of {', '.join(OPS)}")
-    cand, _ = ctx.values(ctx.spec.candidate, claimed.metric, ctx.cand_used)
-    inc_mean = ctx.checkin.mean(ctx.incumbent, claimed.metric, ctx.inc_used) if ctx.inc_used else None
+    cand, _ = ctx.values(ctx.spec.candidate, claimed.metric, ctx.cand_ok)
+    inc_mean = ctx.checkin.mean(ctx.incumbent, claimed.metric, ctx.inc_ok) if ctx.inc_ok else None
     relative = claimed.relative
     threshold: float | None
     if relative is not None:

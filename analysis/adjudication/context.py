@@ -57,7 +57,8 @@ class Context:
     def used(self, variant: str, runs: Sequence[str]) -> list[str]:
         """The runs of ``runs`` whose values the Headline rule uses for every metric the claim
         names (:func:`analysis.contract.headline.headline`: not damaged, a value, coverage):
-        the runs a claim's numbers rest on, which its run counts, intervals and gates all use."""
+        the runs a claim's numbers rest on, which its run counts and intervals use (a gate: every
+        run with a usable value of its own metric, :func:`.claim.gate`)."""
         keep = set(runs)
         for metric in self.metrics:
             keep &= set(self.checkin.headline(variant, metric, runs).runs)

@@ -80,7 +80,8 @@ def test_min_runs_counts_the_runs_the_values_rest_on() -> None:
     assert "cand has 1 usable run in the claimed regime (1 more left out of its values: low coverage), " \
            "fewer than min_runs 3" in v.reasons, v.reasons
     assert not any("2 usable runs" in r for r in v.reasons)
-    assert v.gates[0].reason.endswith("(1 run)")  # the gate rests on the same run
+    # a gate rests on every run with a usable value of its own metric: cand-1's z is measured
+    assert v.gates[0].reason.endswith("(worst of 2 runs)"), v.gates[0].reason
     three = _low_coverage(checkin({"cand": flown(0.8, 3), "inc": flown(1.0, 3)}), "cand-2")
     v = evaluate_claim(three, spec(LOWER))
     imp = v.improvements[0]
@@ -92,6 +93,25 @@ def test_min_runs_counts_the_runs_the_values_rest_on() -> None:
     assert regime.reasons == ("judged with targeting=on: 2 cand run(s), 3 inc run(s)",)
     # the same runs without the weak record: an ACCEPT on 3 vs 3 (nothing else differs)
     assert evaluate_claim(checkin({"cand": flown(0.8, 3), "inc": flown(1.0, 3)}), spec(LOWER)).verdict == ACCEPT
+
+
+def test_a_gate_broken_on_a_run_left_out_for_another_metric_rejects() -> None:
+    """cand-1 breaks the safety gate z <= 2 (z = 5, its record whole) while its pe record is of
+    low coverage: it is left out of the improvement's values, not of the gate's. The gate fails
+    on it and the claim is a REJECT naming the bound (it read INCONCLUSIVE on a low-coverage
+    reason, the broken bound never said, when the gate rested on the runs of every metric)."""
+    runs = {"cand": flown(0.8, 4, extra={"z": 1.0}), "inc": flown(1.0, 4, extra={"z": 1.0})}
+    seed, targeting, values = runs["cand"][1]
+    runs["cand"][1] = (seed, targeting, {**values, "z": 5.0})
+    c = _low_coverage(checkin(runs), "cand-1")
+    v = evaluate_claim(c, spec(LOWER, gates=(Gate("z", "<=", value=2.0, relative=None),)))
+    g = v.gates[0]
+    assert v.verdict == REJECT and g.passed is False and g.value == 5.0, v.reasons
+    assert "gate z <= 2 FAILS: 5 (worst of 4 runs)" in v.reasons, v.reasons
+    assert v.improvements[0].n_candidate == 3  # the improvement still rests on the runs of every metric
+    # a relative gate's incumbent mean is that metric's headline over the incumbent's runs
+    rel = evaluate_claim(c, spec(LOWER, gates=(Gate("z", "<=", value=None, relative=1.5),)))
+    assert rel.gates[0].incumbent == pytest.approx(1.0) and rel.verdict == REJECT
 
 
 def test_one_run_each_never_accepts() -> None:
