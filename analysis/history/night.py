@@ -112,7 +112,8 @@ def night_trend(checkin_dir: Path, *, rule: Rule = RULE, project: Path | None = 
     check-in was never appended to a history (no ``history.json``).
 
     Raises:
-        HistoryError: the store cannot be opened, or no longer holds the check-in.
+        HistoryError: the store cannot be opened (none at the check-in's output root: never
+            started there), or no longer holds the check-in.
         ContractError: the check-in folder cannot be read.
     """
     checkin = load_checkin(checkin_dir, verify_figures=False)
@@ -121,7 +122,9 @@ def night_trend(checkin_dir: Path, *, rule: Rule = RULE, project: Path | None = 
     if root is None or note is None:
         return None
     key = folder_key(root, checkin.path)
-    with open_store(root) as (store, _):
+    # a reader: a check-in folder copied out alone has no history where it now is, and its page
+    # says so, rather than starting one there whose only night is its own
+    with open_store(root, create=False) as (store, _):
         if key not in {n.key for n in series.nights(store, checkin.experiment, until=note.night, pin=key)}:
             raise HistoryError(f"{checkin.path}: not in the history at {root} (its night {note.night} "
                                "stands for another check-in); run `checkin history` to rebuild it")

@@ -9,6 +9,7 @@ from __future__ import annotations
 import base64
 import json
 import re
+import shutil
 from pathlib import Path
 
 from analysis import cli
@@ -61,3 +62,25 @@ def test_report_html_of_an_old_checkin_folder_draws_its_nights_trend(tmp_path: P
     assert png != (history_figures_dir(root, "exp") / "trends.png").read_bytes()
     assert png == (old / "trend" / "trends.png").read_bytes()
     assert f"this night, {NIGHTS[0]}" in caption
+
+
+def test_a_checkin_folder_copied_out_alone_starts_no_history_there(tmp_path: Path, capsys) -> None:
+    """The page of a check-in copied without its output root's history: no trend figure, and the
+    page says why; nothing is started there (it drew a new history of one night and showed it as
+    the experiment's nights up to this one)."""
+    root = tmp_path / "out"
+    folders = [write_checkin(root, night, {"base": [{"pe": 1.0 + i}], "cand": [{"pe": 2.0}]}) for i, night in enumerate(NIGHTS)]
+    for folder in folders:
+        append(folder, figures=True)
+    elsewhere = tmp_path / "copy"
+    copied = elsewhere / folders[1].relative_to(root)
+    shutil.copytree(folders[1], copied)
+    shutil.rmtree(copied / "trend", ignore_errors=True)
+    code = cli.main(["report", str(copied), "--no-pdf", "--html"])
+    assert code == 0, capsys.readouterr()
+    assert not (elsewhere / "history.duckdb").exists()
+    assert not (copied / "trend").exists()
+    text = (copied / "index.html").read_text(encoding="utf-8")
+    assert '<figure class="trend">' not in text
+    assert re.search(r'<p class="missing">No trend figure as of this night: [^<]*history\.duckdb: no history database here',
+                     text), text[text.find("No trend"):][:300]
