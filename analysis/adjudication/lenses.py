@@ -114,11 +114,10 @@ def _records_sufficient(ctx: Context) -> list[str]:
     the values too, :mod:`analysis.contract.headline`; a record of a folder before coverage:
     status ``ok``) and ``>= min_samples`` samples."""
     min_samples = ctx.spec.evidence.min_samples
-    metrics = dict.fromkeys([i.metric for i in ctx.spec.improves] + [g.metric for g in ctx.spec.gates])
     out: list[str] = []
     few: dict[tuple[str, int], list[str]] = {}
     for variant, runs in ((ctx.spec.candidate, ctx.cand_ok), (ctx.incumbent, ctx.inc_ok)):
-        for metric in metrics:
+        for metric in ctx.metrics:
             for rec in ctx.checkin.records(variant, metric, runs):
                 if rec.value is None:
                     out.append(f"{metric} of run {rec.run} has no value ({rec.status})")
