@@ -36,7 +36,7 @@ import numpy as np
 from analysis.fsutil import atomic_write_bytes
 from analysis.plots import reference
 from analysis.plots.envelope import BUCKETS, Band, Envelope, aggregate, grid
-from analysis.plots.text import plain, short_name
+from analysis.plots.text import plain, short_name, short_names
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -143,11 +143,12 @@ def assign_styles(variants: Sequence[str], incumbent: str, dashed: Collection[st
     return styles
 
 
-def legend_label(variant: str, runs: int, incumbent: bool, say_runs: bool = True) -> str:
-    """A variant's legend entry: its (shortened) name, ``incumbent`` when its name does not say
-    so, and its run count when it has several and the legend's title does not say it for all
-    (``say_runs`` false)."""
-    label = short_name(variant, LEGEND_NAME)
+def legend_label(variant: str, runs: int, incumbent: bool, say_runs: bool = True, short: str | None = None) -> str:
+    """A variant's legend entry: its (shortened) name (``short``: as the figure's
+    :func:`short_names` shortened it apart from the others), ``incumbent`` when its name does
+    not say so, and its run count when it has several and the legend's title does not say it
+    for all (``say_runs`` false)."""
+    label = short if short is not None else short_name(variant, LEGEND_NAME)
     extra = [x for x in ("incumbent" if incumbent and variant != "incumbent" else "",
                          f"{runs} runs" if runs > 1 and say_runs else "") if x]
     return plain(label + (f" ({', '.join(extra)})" if extra else ""))
@@ -270,12 +271,13 @@ def _legend_entries(req: FigureRequest, styles: dict[str, Style], order: Sequenc
     from matplotlib.patches import Patch
 
     title = runs_title([runs[v] for v in order])
+    shorts = short_names(order, LEGEND_NAME)
     handles: list[Any] = []
     labels: list[str] = []
     for v in order:
         st = styles[v]
         handles.append(Line2D([], [], color=st.colour, ls=st.linestyle, lw=st.linewidth))
-        labels.append(legend_label(v, runs[v], st.colour == INCUMBENT_COLOUR, say_runs=not title))
+        labels.append(legend_label(v, runs[v], st.colour == INCUMBENT_COLOUR, say_runs=not title, short=shorts[v]))
     if req.shade:
         handles.append(Patch(color="#cccccc", alpha=0.5, lw=0))
         labels.append(plain(short_name(req.shade_label, 60)))

@@ -13,7 +13,9 @@ bound (:func:`bounded`).
 from __future__ import annotations
 
 import functools
+import os
 import unicodedata
+from collections.abc import Iterable
 
 #: Names longer than this are shortened in legends and table cells.
 NAME_LIMIT = 32
@@ -47,6 +49,43 @@ def short_name(name: str, limit: int = NAME_LIMIT) -> str:
         return flat
     tail = max(1, (limit - 1) // 4)
     return flat[: limit - 1 - tail] + ELLIPSIS + flat[-tail:]
+
+
+def short_names(names: Iterable[str], limit: int = NAME_LIMIT) -> dict[str, str]:
+    """Each of ``names`` as :func:`short_name` shortens it, made distinct: two names that
+    shorten alike (``floor_0p010_damping_1em3_gain_0p5_targeting_on`` and ``..._gain_0p7_...``
+    both ``floor_0p010_damping_1em3…ting_on``) keep the stretch where they first differ between
+    their start and end (``floor_0p…ing_1em3_gain_0p5_t…ting_on``); any still alike are
+    numbered (``#2``) in sorted order. A name that fits stays as it is."""
+    unique = sorted(dict.fromkeys(names))
+    forms = {n: short_name(n, limit) for n in unique}
+    head, tail = max(1, (limit - 2) // 3), max(1, (limit - 2) // 5)
+    mid = max(1, limit - 2 - head - tail)
+    for group in _alike(forms):
+        flats = [flat_name(n) for n in group]
+        first = len(os.path.commonprefix(flats))  # where the group's names first differ
+        for n, f in zip(group, flats, strict=True):
+            if len(f) <= limit:
+                continue
+            start = max(head, first - 3)
+            if start + mid >= len(f) - tail:
+                forms[n] = f[:head] + ELLIPSIS + f[len(f) - mid - tail:]
+            elif start == head:
+                forms[n] = f[:head + mid] + ELLIPSIS + f[-tail:]
+            else:
+                forms[n] = f[:head] + ELLIPSIS + f[start:start + mid] + ELLIPSIS + f[-tail:]
+    for group in _alike(forms):
+        for i, n in enumerate(group[1:], start=2):
+            forms[n] = f"{forms[n][:max(1, limit - 1 - len(str(i)))]}#{i}"
+    return forms
+
+
+def _alike(forms: dict[str, str]) -> list[list[str]]:
+    """The groups of names (sorted) whose forms coincide."""
+    by_form: dict[str, list[str]] = {}
+    for n, form in forms.items():
+        by_form.setdefault(form, []).append(n)
+    return [sorted(g) for g in by_form.values() if len(g) > 1]
 
 
 @functools.lru_cache(maxsize=1)

@@ -24,7 +24,7 @@ import signal
 import statistics
 import subprocess
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,7 +39,7 @@ from analysis.fsutil import atomic_write_bytes, atomic_write_text, confined, fil
 from analysis.inference import Interval
 from analysis.plots.distribution import draw as draw_distribution
 from analysis.plots.overlay import save
-from analysis.plots.text import bounded, short_name
+from analysis.plots.text import bounded, short_name, short_names
 from analysis.provenance import stamp
 from analysis.report import history_view
 from analysis.report.claims import evaluate
@@ -126,14 +126,17 @@ def report_dir(checkin: Checkin) -> Path:
 
 class Names:
     """How the report prints variant names and claim ids: as they are when short, else
-    shortened (:func:`analysis.plots.text.short_name`, as the figures' legends), each
-    shortened one listed once in full at the end."""
+    shortened (:func:`analysis.plots.text.short_names`, as the figures' legends: two names of
+    the check-in never alike), each shortened one listed once in full at the end."""
 
-    def __init__(self) -> None:
+    def __init__(self, *kinds: Iterable[str]) -> None:
         self.long: dict[str, str] = {}
+        # each kind of the check-in's names (variants, claim ids) shortened apart from each other,
+        # the variants as the figures' short_names(variants) shorten them
+        self.forms = {n: f for kind in kinds for n, f in short_names(kind).items()}
 
     def __call__(self, name: str) -> str:
-        short = short_name(name)
+        short = self.forms.get(name) or short_name(name)
         if short != name:
             self.long.setdefault(name, short)
         return short
@@ -389,7 +392,7 @@ def build_context(checkin: Checkin, verdicts: Sequence[Verdict], recorded: bool,
                   project: Path | None = None) -> dict[str, Any]:
     """Everything ``report.tex.j2`` prints, as plain data."""
     m = checkin.manifest
-    names = Names()
+    names = Names(checkin.variants, [v.claim_id for v in verdicts])
     files = dict(placed.overlays)
     entries = [_figure_entry(checkin, n, f) for n, f in placed.overlays]
     overlays = [x for x in entries if not ((fig := checkin.figure(x["name"]) or _NOFIG).zoom_of or fig.headline)]
@@ -626,7 +629,7 @@ def write_report(checkin_dir: Path, *, pdf: bool = True, project: Path | None = 
         placed = Placed(figure_files, {}, {})
         for i, verdict in enumerate(verdicts, start=1):
             placed.zooms[verdict.claim_id] = zooms(checkin, verdict)
-            spec = distribution_figure(checkin, verdict, {v: short_name(v) for v in checkin.variants})
+            spec = distribution_figure(checkin, verdict, short_names(checkin.variants))
             if spec is None:
                 continue
             name = f"dist{i:02d}-{re.sub(r'[^A-Za-z0-9-]', '-', verdict.claim_id)[:40]}"

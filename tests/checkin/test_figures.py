@@ -161,3 +161,18 @@ def test_the_first_pages_copy_gives_the_plot_the_height_with_its_legend_beside_i
     labels = [x.get_text() for x in fig.legends[0].get_texts()]
     assert labels[:2] == ["incumbent", "floor_0p010"] and fig.legends[0].get_title().get_text() == "5 runs a variant"
     F.pyplot().close(fig)
+
+
+def test_a_sweeps_long_names_that_shorten_alike_are_told_apart_in_the_legend() -> None:
+    """Two variants differing in the middle of their names each shortened to the same legend
+    entry (``floor_0p010_damping_1em…eting_on`` twice): two lines the reader could not tell apart."""
+    a, b = "floor_0p010_damping_1em3_gain_0p5_targeting_on", "floor_0p010_damping_1em3_gain_0p7_targeting_on"
+    t = np.linspace(0, 10, 50)
+    series = tuple(F.Series(v, f"{v}_s0", envelope(t, np.exp(-t * (i + 1) / 5) + 1e-4))
+                   for i, v in enumerate(["incumbent", a, b]))
+    req = F.FigureRequest(**{**_request().__dict__, "series": series})
+    fig = F.FIGURE_KINDS["overlay"](req, F.assign_styles(["incumbent", a, b], "incumbent"))
+    legend = [t.get_text() for t in fig.legends[0].get_texts()][:3]
+    assert F.short_name(a, F.LEGEND_NAME) == F.short_name(b, F.LEGEND_NAME)
+    assert legend[0] == "incumbent" and len(set(legend)) == 3 and "0p5" in legend[1] and "0p7" in legend[2], legend
+    matplotlib.pyplot.close(fig)

@@ -53,3 +53,19 @@ def test_a_long_variant_name_is_shortened_and_listed_once_bounded() -> None:
     assert f"  {short}: {'v' * 300}\u2026 [250,003 characters in all; the check-in's JSON files hold it whole]" in listed
     assert len(listed) == 2  # the variant and its run's id (the run left out), each once
     assert "incumbent" in lines[2] and "names shortened" not in summary_table(r1, m1, ["pe_p99"], "incumbent")
+
+
+def test_two_long_names_that_shorten_alike_are_told_apart() -> None:
+    """Two variants of a sweep differing in the middle of their names
+    (``..._gain_0p5_targeting_on`` / ``..._gain_0p7_...``) both shortened to
+    ``floor_0p010_damping_1em3…ting_on``: two rows the reader could not tell apart, and twice the
+    same short form in the list of names in full. Each keeps the stretch where they differ."""
+    a, b = "floor_0p010_damping_1em3_gain_0p5_targeting_on", "floor_0p010_damping_1em3_gain_0p7_targeting_on"
+    r1, m1 = _records("incumbent", [0.17, 0.18])
+    r2, m2 = _records(a, [0.15, 0.16])
+    r3, m3 = _records(b, [0.14, 0.13])
+    lines = summary_table(r1 + r2 + r3, m1 + m2 + m3, ["pe_p99"], "incumbent").splitlines()
+    rows = [line.split()[0] for line in lines[3:5]]
+    assert rows == ["floor_0p01\u2026ain_0p5_targeting_on", "floor_0p01\u2026ain_0p7_targeting_on"], rows
+    listed = lines[lines.index("names shortened above, in full:") + 1:]
+    assert listed == [f"  {rows[0]}: {a}", f"  {rows[1]}: {b}"]

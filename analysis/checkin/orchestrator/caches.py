@@ -40,9 +40,10 @@ from analysis.schema.template import Template
 _NUMPY = orjson.OPT_SERIALIZE_NUMPY
 
 #: Bump when the figures drawn from the same results change: it keys the figure cache.
-FIGURES_VERSION = "10"  # 6: the page data beside each overlay; 7: reference lines in grey, not a palette colour;
+FIGURES_VERSION = "11"  # 6: the page data beside each overlay; 7: reference lines in grey, not a palette colour;
 # 8: reference lines beneath the variants in their own patterns (plots.reference), no grey variant; 9: the runs a
-# variant said once in the legend's title, the first page's legend beside its axes; 10: its entries closer
+# variant said once in the legend's title, the first page's legend beside its axes; 10: its entries closer; 11: two
+# variants that shortened alike in a legend shortened apart (plots.text.short_names)
 
 
 def _digest(parts: object) -> str:

@@ -5,7 +5,7 @@ from collections.abc import Sequence
 
 from analysis.contract.headline import MARK_LEGEND, Headline, exclusion_note, headline, with_mark
 from analysis.contract.records import MetricRecord, RunRecord
-from analysis.plots.text import bounded, flat_name, short_name
+from analysis.plots.text import bounded, flat_name, short_name, short_names
 
 #: A shortened name is listed in full under the table up to this many characters (the report's
 #: bound); runs.json and the manifest hold it whole.
@@ -46,9 +46,10 @@ def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], me
     :data:`FULL_NAME_LIMIT` characters."""
     by_id = {r.run: r for r in runs}
     long: dict[str, str] = {}
+    forms = {**short_names(r.run for r in runs), **short_names(r.variant for r in runs)}
 
     def name(text: str) -> str:
-        short = short_name(text)
+        short = forms.get(text) or short_name(text)
         if short != flat_name(text):
             long.setdefault(text, short)
         return short
