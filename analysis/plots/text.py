@@ -15,12 +15,15 @@ from __future__ import annotations
 import functools
 import os
 import unicodedata
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 #: Names longer than this are shortened in legends and table cells.
 NAME_LIMIT = 32
 #: The ellipsis marking a shortened name.
 ELLIPSIS = "\u2026"
+#: A shortened name is listed in full (below the terminal's table, at the report's end) up to
+#: this many characters; runs.json and the manifest hold it whole.
+FULL_NAME_LIMIT = 300
 
 
 def flat_name(name: str) -> str:
@@ -78,6 +81,25 @@ def short_names(names: Iterable[str], limit: int = NAME_LIMIT) -> dict[str, str]
         for i, n in enumerate(group[1:], start=2):
             forms[n] = f"{forms[n][:max(1, limit - 1 - len(str(i)))]}#{i}"
     return forms
+
+
+class Shortener:
+    """How one output prints a check-in's names: each kind of them (variants, run ids, claim
+    ids) shortened apart from each other (:func:`short_names`), any other name by
+    :func:`short_name`; a name whose short form is not how the output would print it whole
+    (``whole``: :func:`flat_name` for the terminal, as it is for the report) is remembered in
+    :attr:`long` (full name -> short form, first seen first) to be listed once in full."""
+
+    def __init__(self, *kinds: Iterable[str], whole: Callable[[str], str] = str) -> None:
+        self.long: dict[str, str] = {}
+        self.forms = {n: f for kind in kinds for n, f in short_names(kind).items()}
+        self._whole = whole
+
+    def __call__(self, name: str) -> str:
+        short = self.forms.get(name) or short_name(name)
+        if short != self._whole(name):
+            self.long.setdefault(name, short)
+        return short
 
 
 def _alike(forms: dict[str, str]) -> list[list[str]]:

@@ -24,7 +24,7 @@ import signal
 import statistics
 import subprocess
 import tempfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,7 +39,7 @@ from analysis.fsutil import atomic_write_bytes, atomic_write_text, confined, fil
 from analysis.inference import Interval
 from analysis.plots.distribution import draw as draw_distribution
 from analysis.plots.overlay import save
-from analysis.plots.text import bounded, short_name, short_names
+from analysis.plots.text import FULL_NAME_LIMIT, Shortener, bounded, short_names
 from analysis.provenance import stamp
 from analysis.report import history_view
 from analysis.report.claims import evaluate
@@ -72,9 +72,8 @@ HEADLINE_NAME_WIDTH = 0.14
 #: The deciding reason on page 1 is cut to this many characters, two lines of its column (the
 #: claim's section has all).
 REASON_CHARS = 94
-#: A name (variant, claim id) is listed in full up to this many characters; the title printed
-#: up to :data:`TITLE_TEXT_LIMIT` (every other value up to render.TEX_TEXT_LIMIT).
-NAME_TEXT_LIMIT = 300
+#: The title is printed up to this many characters (a name listed in full up to
+#: plots.text.FULL_NAME_LIMIT, every other value up to render.TEX_TEXT_LIMIT).
 TITLE_TEXT_LIMIT = 300
 #: -norc: no latexmkrc (perl) from the user's home or the folder is run
 LATEXMK = ("latexmk", "-norc", "-pdf", "-interaction=nonstopmode", "-halt-on-error", "-no-shell-escape",
@@ -124,27 +123,15 @@ def report_dir(checkin: Checkin) -> Path:
 
 # --- context --------------------------------------------------------------------------
 
-class Names:
-    """How the report prints variant names and claim ids: as they are when short, else
-    shortened (:func:`analysis.plots.text.short_names`, as the figures' legends: two names of
-    the check-in never alike), each shortened one listed once in full at the end."""
-
-    def __init__(self, *kinds: Iterable[str]) -> None:
-        self.long: dict[str, str] = {}
-        # each kind of the check-in's names (variants, claim ids) shortened apart from each other,
-        # the variants as the figures' short_names(variants) shorten them
-        self.forms = {n: f for kind in kinds for n, f in short_names(kind).items()}
-
-    def __call__(self, name: str) -> str:
-        short = self.forms.get(name) or short_name(name)
-        if short != name:
-            self.long.setdefault(name, short)
-        return short
+class Names(Shortener):
+    """How the report prints variant names and claim ids (:class:`analysis.plots.text.Shortener`,
+    as the figures' legends: two names of the check-in never alike), each shortened one listed
+    once in full at the end."""
 
     def listing(self) -> list[dict[str, str]]:
-        """Each shortened name and its full form (a full form past :data:`NAME_TEXT_LIMIT` is cut
+        """Each shortened name and its full form (a full form past :data:`FULL_NAME_LIMIT` is cut
         there and says its length: runs.json and the manifest hold it whole)."""
-        return [{"short": s, "full": bounded(n, NAME_TEXT_LIMIT)} for n, s in self.long.items()]
+        return [{"short": s, "full": bounded(n, FULL_NAME_LIMIT)} for n, s in self.long.items()]
 
 
 def _variant_rows(checkin: Checkin, names: Names) -> list[dict[str, Any]]:

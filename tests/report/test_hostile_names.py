@@ -31,7 +31,7 @@ HOSTILE = {
     "\u0394v \u015d \u00b5-test \u03b1\u03b2\u03b3\u2192\u2265 \u00e9\u00df \u6f22\u5b57 \U0001F600":
         "\u0394v\u015d\u03bc-test\u03b1\u03b2\u03b3\u2192\u2265\u00e9\u00df[U+6F22][U+5B57][U+1F600]",
     "line one\nline two\ttabbed": None,
-    # past NAME_TEXT_LIMIT (300) the list of shortened names gives its start and its length (issue 25)
+    # past FULL_NAME_LIMIT (300) the list of shortened names gives its start and its length (issue 25)
     "L" + "ong-name-" * 400 + "end": "L" + ("ong-name-" * 400)[:299] + "\u2026[3,604charactersinall;thecheck-in'sJSONfilesholditwhole]",
 }
 

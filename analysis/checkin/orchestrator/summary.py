@@ -5,11 +5,7 @@ from collections.abc import Sequence
 
 from analysis.contract.headline import MARK_LEGEND, Headline, exclusion_note, headline, with_mark
 from analysis.contract.records import MetricRecord, RunRecord
-from analysis.plots.text import bounded, flat_name, short_name, short_names
-
-#: A shortened name is listed in full under the table up to this many characters (the report's
-#: bound); runs.json and the manifest hold it whole.
-FULL_NAME_LIMIT = 300
+from analysis.plots.text import FULL_NAME_LIMIT, Shortener, bounded, flat_name
 
 
 def _fmt(x: float) -> str:
@@ -42,17 +38,10 @@ def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], me
     headline value (:mod:`analysis.contract.headline`) with its spread and its mark (:func:`cell`),
     the runs left out of a value listed below; a variant with a run that is not ``ok`` says so.
     A long name (variant, run) is shortened as the report's tables and the figures' legends
-    shorten it (:func:`analysis.plots.text.short_name`) and listed once in full below, up to
-    :data:`FULL_NAME_LIMIT` characters."""
+    shorten it (:class:`analysis.plots.text.Shortener`: never two alike) and listed once in
+    full below, up to :data:`FULL_NAME_LIMIT` characters."""
     by_id = {r.run: r for r in runs}
-    long: dict[str, str] = {}
-    forms = {**short_names(r.run for r in runs), **short_names(r.variant for r in runs)}
-
-    def name(text: str) -> str:
-        short = forms.get(text) or short_name(text)
-        if short != flat_name(text):
-            long.setdefault(text, short)
-        return short
+    name = Shortener([r.run for r in runs], [r.variant for r in runs], whole=flat_name)
 
     variants = sorted(dict.fromkeys(r.variant for r in runs), key=lambda v: (v != incumbent, v))
     header = ["variant", "runs", *metrics]
@@ -79,7 +68,7 @@ def summary_table(runs: Sequence[RunRecord], records: Sequence[MetricRecord], me
     if notes:
         out.append(MARK_LEGEND + ":")
         out += [f"  {n}" for n in notes]
-    if long:
+    if name.long:
         out.append("names shortened above, in full:")
-        out += [f"  {short}: {bounded(flat_name(full), FULL_NAME_LIMIT)}" for full, short in long.items()]
+        out += [f"  {short}: {bounded(flat_name(full), FULL_NAME_LIMIT)}" for full, short in name.long.items()]
     return "\n".join(out)
