@@ -75,7 +75,7 @@ def _writable(path: Path) -> bool:
     """The nearest existing ancestor of ``path`` can be written in (so ``path`` can be made)."""
     for p in [path, *path.absolute().parents]:
         if p.exists():
-            return p.is_dir() and os.access(p, os.W_OK | os.X_OK)
+            return p.is_dir() and _can_create_in(p)
     return False
 
 
@@ -94,6 +94,15 @@ def _can_create_in(folder: Path) -> bool:
     with contextlib.suppress(OSError):
         os.utime(folder, ns=(times.st_atime_ns, times.st_mtime_ns))
     return True
+
+
+def _can_open_to_write(path: Path) -> bool:
+    """``path`` opens for writing (tried, as :func:`_can_create_in`; nothing is written)."""
+    try:
+        with open(path, "ab"):
+            return True
+    except OSError:
+        return False
 
 
 def _wiki_writable(wiki: Path) -> None:
@@ -117,7 +126,7 @@ def _wiki_writable(wiki: Path) -> None:
             raise NightlyError(f"{folder}: the wiki cannot be written (placing the evidence would fail after the "
                                "check-in): make it writable, or pass --wiki DIR")
     lock = assets / LOCK_NAME
-    if lock.exists() and not os.access(lock, os.W_OK):
+    if lock.exists() and not _can_open_to_write(lock):
         raise NightlyError(f"{lock}: the wiki's lock cannot be written: make it writable, or pass --wiki DIR")
 
 

@@ -325,6 +325,31 @@ def test_a_wiki_the_permission_bits_call_writable_but_that_refuses_a_file_stops_
     assert _tree(night_world) == before
 
 
+def test_an_output_root_the_permission_bits_call_writable_but_that_refuses_a_file_stops_the_nightly(
+        night_world: Path, demo_logs: Path, monkeypatch, capsys) -> None:
+    """The output root (still to be made: its nearest folder is the project) is tried as the
+    wiki is: ``os.access`` says yes, the first file made there fails, the nightly stops before
+    any write with one line naming it."""
+    import errno
+    import tempfile
+
+    real_mkstemp = tempfile.mkstemp
+
+    def mkstemp(*a, **k):
+        if Path(k.get("dir") or ".").resolve() == night_world.resolve():
+            raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(k.get("dir")))
+        return real_mkstemp(*a, **k)
+
+    monkeypatch.setattr(tempfile, "mkstemp", mkstemp)
+    before = _tree(night_world)
+    assert os.access(night_world, os.W_OK | os.X_OK)
+    code = cli_main(["nightly", "--logs", str(demo_logs), "--date", "2026-12-14", "--wiki", str(night_world / "wiki"),
+                     "--jobs", "1", "--no-pdf"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].endswith("the output root cannot be written"), err
+    assert _tree(night_world) == before
+
+
 def test_finding_history_store_symlinked_outside_stops_the_nightly_before_any_write(night_world: Path, demo_logs: Path,
                                                                                   tmp_path: Path, capsys) -> None:
     """Finding (the history's paths): ``history.duckdb`` a symlink leaving the output root made the
